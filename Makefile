@@ -1,0 +1,72 @@
+# explore: one-command setup, build and test. See README.md.
+#   make setup   install Debian packages, create .venv, build the catkin workspace ws/ (idempotent)
+#   make test    gtest + pytest + rostest; fails if any test fails or if none ran
+#   make demo    the simulator with rviz and keyboard teleop
+#   make lint    ruff on the Python code
+SHELL := /bin/bash
+ROOT := $(CURDIR)
+VENV := $(ROOT)/.venv
+WS := $(ROOT)/ws
+PY := $(VENV)/bin/python
+SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
+JOBS ?= $(shell nproc)
+PY_MINOR := $(shell /usr/bin/python3 -c 'import sys; print(sys.version_info[1])' 2>/dev/null)
+
+APT_PACKAGES := catkin ros-base-dev python3-rospy python3-roslaunch rosbash python3-rosbag \
+  librosbag-dev libroscpp-dev libtf2-ros-dev python3-tf2-ros libnav-msgs-dev python3-nav-msgs \
+  libsensor-msgs-dev python3-sensor-msgs python3-geometry-msgs ros-move-base-msgs \
+  python3-actionlib libactionlib-dev python3-rostest rospack-tools ros-message-generation \
+  ros-message-runtime ros-std-srvs libstd-srvs-dev python3-std-srvs libstd-msgs-dev \
+  python3-std-msgs libvisualization-msgs-dev python3-visualization-msgs \
+  libtf2-geometry-msgs-dev python3-tf2-geometry-msgs ros-robot-state-publisher \
+  libceres-dev libompl-dev libbullet-dev libeigen3-dev libyaml-cpp-dev libpng-dev \
+  pybind11-dev python3-pybind11 libgtest-dev libgmock-dev googletest python3-venv python3-dev \
+  cmake g++ make rviz xvfb xauth imagemagick
+ifeq ($(PY_MINOR),13)
+  APT_PACKAGES += python3-torch
+endif
+
+.PHONY: setup apt venv build test lint demo train clean
+
+setup: apt venv build
+
+apt:
+	@missing=""; for p in $(APT_PACKAGES); do \
+	  dpkg-query -W -f='$${Status}' $$p 2>/dev/null | grep -q 'install ok installed' || missing="$$missing $$p"; \
+	done; \
+	if [ -n "$$missing" ]; then \
+	  echo "apt: installing$$missing"; \
+	  $(SUDO) apt-get update -qq && \
+	  DEBIAN_FRONTEND=noninteractive $(SUDO) apt-get install -y -qq --no-install-recommends $$missing; \
+	else echo "apt: all Debian packages present"; fi
+
+# The venv sees the system site (rospy, catkin_pkg); torch is pinned apart from requirements.txt.
+venv: $(VENV)/.stamp
+$(VENV)/.stamp: requirements.txt
+	@[ -x $(PY) ] || /usr/bin/python3 -m venv --system-site-packages $(VENV)
+	@if [ "$(PY_MINOR)" = 11 ]; then $(PY) -m pip install -q torch==2.13.0; \
+	 else $(PY) -c 'import torch' || { echo "torch missing: install python3-torch"; exit 1; }; fi
+	$(PY) -m pip install -q -r requirements.txt
+	@touch $@
+
+build: venv
+	@mkdir -p $(WS)/src
+	@[ -L $(WS)/src/explore ] || ln -sfn $(ROOT) $(WS)/src/explore
+	@cd $(WS) && catkin_make -j$(JOBS) -DCMAKE_BUILD_TYPE=Release \
+	  -DPYTHON_EXECUTABLE=$(PY) -DEXPLORE_VENV_DIR=$(VENV) \
+	  -Dpybind11_DIR=$$($(PY) -m pybind11 --cmakedir) > $(WS)/build.log 2>&1 \
+	  || { tail -n 60 $(WS)/build.log; exit 1; }
+	@echo "build: ok (log in ws/build.log)"
+
+test: build
+	@bash test/run_all.sh
+
+lint: venv
+	$(VENV)/bin/ruff check src scripts test
+	$(VENV)/bin/ruff format --check src scripts test
+
+demo: build
+	$(WS)/devel/env.sh roslaunch explore sim.launch rviz:=true teleop:=true
+
+clean:
+	rm -rf $(WS)

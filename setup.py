@@ -1,0 +1,5 @@
+# Python package layout for catkin_python_setup(); do not run directly.
+from catkin_pkg.python_setup import generate_distutils_setup
+from setuptools import setup
+
+setup(**generate_distutils_setup(packages=["explore", "explore.tools"], package_dir={"": "src"}))

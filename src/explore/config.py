@@ -1,0 +1,91 @@
+"""Reads config/*.yaml into the C++ core's option structs, the same files the ROS nodes load.
+
+Keys equal the struct fields (units in the names), so a key the core does not know is an error
+rather than silently ignored.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from explore import _core
+
+PACKAGE_DIR = Path(__file__).resolve().parents[2]
+CONFIG_DIR = PACKAGE_DIR / "config"
+WORLDS_DIR = PACKAGE_DIR / "worlds"
+
+# Keys of sim.yaml that only the ROS node reads (time, frames, lockstep), not the core.
+_NODE_ONLY_KEYS = {
+    "real_time_factor",
+    "odom_rate_hz",
+    "start_mode",
+    "lockstep_ack_topics",
+    "lockstep_ack_timeout_s",
+    "min_scan_subscribers",
+    "frames",
+}
+# Keys of robot.yaml used only by the URDF.
+_URDF_ONLY_KEYS = {"wheels"}
+
+
+def read_yaml(path: Path) -> dict[str, Any]:
+    """A YAML mapping from path; a clear error naming the file otherwise."""
+    try:
+        doc = yaml.safe_load(Path(path).read_text())
+    except (OSError, yaml.YAMLError) as e:
+        raise ValueError(f"{path}: {e}") from e
+    if not isinstance(doc, dict):
+        raise ValueError(f"{path}: expected a mapping")
+    return doc
+
+
+def _assign(target: Any, values: dict[str, Any], where: str) -> None:
+    for key, value in values.items():
+        if not hasattr(target, key):
+            raise ValueError(f"{where}: unknown key '{key}'")
+        current = getattr(target, key)
+        if isinstance(value, dict):
+            _assign(current, value, f"{where}.{key}")
+            setattr(target, key, current)
+        else:
+            setattr(target, key, type(current)(value))
+
+
+def load_robot_model(path: Path = CONFIG_DIR / "robot.yaml") -> _core.RobotModel:
+    """The robot's footprint and lidar from config/robot.yaml."""
+    doc = {k: v for k, v in read_yaml(path).items() if k not in _URDF_ONLY_KEYS}
+    model = _core.RobotModel()
+    _assign(model, doc, str(path))
+    return model
+
+
+def load_simulator_options(
+    sim_yaml: Path = CONFIG_DIR / "sim.yaml",
+    robot_yaml: Path = CONFIG_DIR / "robot.yaml",
+    **overrides: Any,
+) -> _core.SimulatorOptions:
+    """SimulatorOptions from config/sim.yaml and config/robot.yaml; overrides are top-level keys."""
+    options = _core.SimulatorOptions()
+    options.robot = load_robot_model(robot_yaml)
+    doc = {k: v for k, v in read_yaml(sim_yaml).items() if k not in _NODE_ONLY_KEYS}
+    doc.update(overrides)
+    _assign(options, doc, str(sim_yaml))
+    return options
+
+
+def resolve_world(name_or_path: str | Path) -> Path:
+    """A world YAML path from a shipped world's name ('complex') or a path."""
+    p = Path(name_or_path)
+    if p.suffix in (".yaml", ".yml"):
+        return p
+    return WORLDS_DIR / f"{p}.yaml"
+
+
+def make_simulator(world: str | Path = "simple", **overrides: Any) -> _core.Simulator:
+    """A core simulator on a world (name or YAML path) with the config/ defaults."""
+    return _core.Simulator(
+        _core.load_world(str(resolve_world(world))), load_simulator_options(**overrides)
+    )

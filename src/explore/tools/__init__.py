@@ -1,0 +1,1 @@
+"""Command-line tools: import_map, benchmark, ..."""

@@ -1,0 +1,70 @@
+#include "explore/grid/grid_map.hpp"
+
+#include <cmath>
+#include <map>
+#include <utility>
+
+namespace explore::grid {
+
+void GridMap::WorldToCell(double x, double y, int* cx, int* cy) const {
+  *cx = static_cast<int>(std::floor((x - origin_x_m) / resolution_m));
+  *cy = static_cast<int>(std::floor((y - origin_y_m) / resolution_m));
+}
+
+void GridMap::CellCenter(int cx, int cy, double* x, double* y) const {
+  *x = origin_x_m + (cx + 0.5) * resolution_m;
+  *y = origin_y_m + (cy + 0.5) * resolution_m;
+}
+
+Box2 GridMap::Bounds() const {
+  return {origin_x_m, origin_y_m, origin_x_m + width * resolution_m,
+          origin_y_m + height * resolution_m};
+}
+
+int GridMap::CountFree() const {
+  int n = 0;
+  for (int8_t v : cells) n += (v == kFree);
+  return n;
+}
+
+std::vector<Box2> MergeBlockingCells(const GridMap& map, bool unknown_blocks) {
+  auto blocks = [&](int8_t v) { return v > GridMap::kFree || (unknown_blocks && v == GridMap::kUnknown); };
+  struct Open {
+    int y0;
+  };
+  std::vector<Box2> boxes;
+  const double r = map.resolution_m;
+  auto close = [&](int x0, int x1, int y0, int y1) {
+    boxes.push_back({map.origin_x_m + x0 * r, map.origin_y_m + y0 * r, map.origin_x_m + x1 * r,
+                     map.origin_y_m + y1 * r});
+  };
+  // Runs [x0, x1) open since row y0; a run continues while the next row has exactly the same run.
+  std::map<std::pair<int, int>, Open> open;
+  for (int y = 0; y <= map.height; ++y) {
+    std::map<std::pair<int, int>, Open> next;
+    if (y < map.height) {
+      for (int x = 0; x < map.width;) {
+        if (!blocks(map.at(x, y))) {
+          ++x;
+          continue;
+        }
+        int x1 = x;
+        while (x1 < map.width && blocks(map.at(x1, y))) ++x1;
+        const auto key = std::make_pair(x, x1);
+        auto it = open.find(key);
+        if (it != open.end()) {
+          next.emplace(key, it->second);
+          open.erase(it);
+        } else {
+          next.emplace(key, Open{y});
+        }
+        x = x1;
+      }
+    }
+    for (const auto& [key, o] : open) close(key.first, key.second, o.y0, y);
+    open = std::move(next);
+  }
+  return boxes;
+}
+
+}  // namespace explore::grid

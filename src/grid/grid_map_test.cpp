@@ -1,0 +1,76 @@
+#include "explore/grid/grid_map.hpp"
+
+#include <gtest/gtest.h>
+
+namespace explore::grid {
+namespace {
+
+GridMap FromRows(const std::vector<std::string>& rows_top_first, double res = 1.0) {
+  GridMap m;
+  m.height = static_cast<int>(rows_top_first.size());
+  m.width = static_cast<int>(rows_top_first[0].size());
+  m.resolution_m = res;
+  m.cells.resize(static_cast<size_t>(m.width) * m.height);
+  for (int r = 0; r < m.height; ++r) {
+    for (int c = 0; c < m.width; ++c) {
+      const char ch = rows_top_first[r][c];
+      m.cells[static_cast<size_t>(m.height - 1 - r) * m.width + c] =
+          ch == '#' ? GridMap::kOccupied : ch == '?' ? GridMap::kUnknown : GridMap::kFree;
+    }
+  }
+  return m;
+}
+
+double Area(const std::vector<Box2>& boxes) {
+  double a = 0.0;
+  for (const Box2& b : boxes) a += (b.max_x - b.min_x) * (b.max_y - b.min_y);
+  return a;
+}
+
+TEST(MergeBlockingCells, MergesRunsIntoRectangles) {
+  const GridMap m = FromRows({"####", "#..#", "#..#", "####"});
+  const auto boxes = MergeBlockingCells(m, true);
+  // Top row, bottom row, and the two side columns between them.
+  ASSERT_EQ(boxes.size(), 4u);
+  EXPECT_DOUBLE_EQ(Area(boxes), 12.0);
+}
+
+TEST(MergeBlockingCells, UnknownBlocksOnlyWhenAsked) {
+  const GridMap m = FromRows({"??", ".."});
+  EXPECT_EQ(MergeBlockingCells(m, false).size(), 0u);
+  const auto boxes = MergeBlockingCells(m, true);
+  ASSERT_EQ(boxes.size(), 1u);
+  EXPECT_DOUBLE_EQ(boxes[0].min_y, 1.0);
+  EXPECT_DOUBLE_EQ(boxes[0].max_x, 2.0);
+}
+
+TEST(MergeBlockingCells, CoversExactlyTheBlockingCells) {
+  const GridMap m = FromRows({"#.##.", "##.#.", "..###", "#...#"}, 0.5);
+  const auto boxes = MergeBlockingCells(m, true);
+  int blocking = 0;
+  for (int8_t v : m.cells) blocking += v > 0;
+  EXPECT_DOUBLE_EQ(Area(boxes), blocking * 0.25);
+  for (int cy = 0; cy < m.height; ++cy) {
+    for (int cx = 0; cx < m.width; ++cx) {
+      double x, y;
+      m.CellCenter(cx, cy, &x, &y);
+      bool covered = false;
+      for (const Box2& b : boxes) covered |= x > b.min_x && x < b.max_x && y > b.min_y && y < b.max_y;
+      EXPECT_EQ(covered, m.at(cx, cy) > 0) << cx << "," << cy;
+    }
+  }
+}
+
+TEST(GridMap, WorldToCellUsesOrigin) {
+  GridMap m = FromRows({"...", "..."}, 0.1);
+  m.origin_x_m = -1.0;
+  m.origin_y_m = 2.0;
+  int cx, cy;
+  m.WorldToCell(-0.85, 2.15, &cx, &cy);
+  EXPECT_EQ(cx, 1);
+  EXPECT_EQ(cy, 1);
+  EXPECT_EQ(m.CountFree(), 6);
+}
+
+}  // namespace
+}  // namespace explore::grid

@@ -1,0 +1,355 @@
+// explore_sim: the ROS bridge of the simulator core (src/sim). All physics lives in the core;
+// this node only translates parameters, messages, services and time.
+#include <explore/Bumper.h>
+#include <explore/LoadWorld.h>
+#include <explore/ResetSim.h>
+#include <geometry_msgs/Twist.h>
+#include <nav_msgs/Odometry.h>
+#include <ros/ros.h>
+#include <rosgraph_msgs/Clock.h>
+#include <sensor_msgs/LaserScan.h>
+#include <std_msgs/Header.h>
+#include <tf2_ros/transform_broadcaster.h>
+
+#include <chrono>
+#include <condition_variable>
+#include <cmath>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <thread>
+
+#include "explore/grid/world.hpp"
+#include "explore/sim/simulator.hpp"
+
+namespace explore {
+namespace {
+
+geometry_msgs::Quaternion YawToQuaternion(double yaw) {
+  geometry_msgs::Quaternion q;
+  q.z = std::sin(0.5 * yaw);
+  q.w = std::cos(0.5 * yaw);
+  return q;
+}
+
+sim::SimulatorOptions ReadOptions(const ros::NodeHandle& nh, const ros::NodeHandle& pnh) {
+  sim::SimulatorOptions o;
+  // Robot geometry: the /robot namespace, loaded from config/robot.yaml (one source).
+  auto& f = o.robot.footprint;
+  nh.param("robot/footprint/length_m", f.length_m, f.length_m);
+  nh.param("robot/footprint/width_m", f.width_m, f.width_m);
+  nh.param("robot/footprint/bumper_offset_m", f.bumper_offset_m, f.bumper_offset_m);
+  nh.param("robot/footprint/bumper_width_m", f.bumper_width_m, f.bumper_width_m);
+  auto& l = o.robot.lidar;
+  nh.param("robot/lidar/mount_x_m", l.mount_x_m, l.mount_x_m);
+  nh.param("robot/lidar/mount_y_m", l.mount_y_m, l.mount_y_m);
+  nh.param("robot/lidar/mount_z_m", l.mount_z_m, l.mount_z_m);
+  nh.param("robot/lidar/mount_yaw_rad", l.mount_yaw_rad, l.mount_yaw_rad);
+  nh.param("robot/lidar/num_beams", l.num_beams, l.num_beams);
+  nh.param("robot/lidar/fov_rad", l.fov_rad, l.fov_rad);
+  nh.param("robot/lidar/min_range_m", l.min_range_m, l.min_range_m);
+  nh.param("robot/lidar/max_range_m", l.max_range_m, l.max_range_m);
+  nh.param("robot/lidar/rate_hz", l.rate_hz, l.rate_hz);
+  nh.param("robot/lidar/range_noise_stddev_m", l.range_noise_stddev_m, l.range_noise_stddev_m);
+  // Simulator: private parameters, config/sim.yaml.
+  auto& m = o.motion;
+  pnh.param("motion/max_vel_x_mps", m.max_vel_x_mps, m.max_vel_x_mps);
+  pnh.param("motion/max_vel_y_mps", m.max_vel_y_mps, m.max_vel_y_mps);
+  pnh.param("motion/max_vel_theta_radps", m.max_vel_theta_radps, m.max_vel_theta_radps);
+  pnh.param("motion/acc_lim_x_mps2", m.acc_lim_x_mps2, m.acc_lim_x_mps2);
+  pnh.param("motion/acc_lim_y_mps2", m.acc_lim_y_mps2, m.acc_lim_y_mps2);
+  pnh.param("motion/acc_lim_theta_radps2", m.acc_lim_theta_radps2, m.acc_lim_theta_radps2);
+  pnh.param("motion/cmd_timeout_s", m.cmd_timeout_s, m.cmd_timeout_s);
+  auto& n = o.odometry;
+  pnh.param("odometry/trans_stddev_per_m", n.trans_stddev_per_m, n.trans_stddev_per_m);
+  pnh.param("odometry/rot_stddev_per_rad", n.rot_stddev_per_rad, n.rot_stddev_per_rad);
+  pnh.param("odometry/rot_stddev_per_m", n.rot_stddev_per_m, n.rot_stddev_per_m);
+  pnh.param("physics_rate_hz", o.physics_rate_hz, o.physics_rate_hz);
+  pnh.param("bin_size_m", o.bin_size_m, o.bin_size_m);
+  pnh.param("start_clearance_m", o.start_clearance_m, o.start_clearance_m);
+  pnh.param("unknown_is_obstacle", o.unknown_is_obstacle, o.unknown_is_obstacle);
+  int seed = 0;
+  pnh.param("seed", seed, 0);
+  o.seed = static_cast<uint64_t>(seed);
+  return o;
+}
+
+bool ParseStartMode(const std::string& s, sim::StartMode* mode) {
+  static const std::map<std::string, sim::StartMode> kModes{
+      {"", sim::StartMode::kWorldDefault},
+      {"default", sim::StartMode::kWorldDefault},
+      {"fixed", sim::StartMode::kFixed},
+      {"list", sim::StartMode::kList},
+      {"random", sim::StartMode::kRandom}};
+  const auto it = kModes.find(s);
+  if (it == kModes.end()) return false;
+  *mode = it->second;
+  return true;
+}
+
+class SimNode {
+ public:
+  SimNode() : pnh_("~") {
+    std::string world_path;
+    if (!pnh_.getParam("world", world_path)) {
+      throw std::runtime_error("parameter ~world (path to a world YAML) is required");
+    }
+    pnh_.param("real_time_factor", real_time_factor_, 0.0);
+    pnh_.param("odom_rate_hz", odom_rate_hz_, 40.0);
+    pnh_.param("lockstep_ack_timeout_s", ack_timeout_s_, 5.0);
+    pnh_.param("min_scan_subscribers", min_scan_subscribers_, 0);
+    pnh_.param<std::string>("frames/world", world_frame_, "world");
+    pnh_.param<std::string>("frames/odom", odom_frame_, "odom");
+    pnh_.param<std::string>("frames/base", base_frame_, "base_link");
+    pnh_.param<std::string>("frames/laser", laser_frame_, "laser_link");
+    std::string start_mode;
+    pnh_.param<std::string>("start_mode", start_mode, "");
+    if (!ParseStartMode(start_mode, &start_mode_)) {
+      throw std::runtime_error("~start_mode must be one of '', default, fixed, list, random");
+    }
+
+    sim_ = std::make_unique<sim::Simulator>(grid::LoadWorld(world_path), ReadOptions(nh_, pnh_));
+    if (start_mode_ != sim::StartMode::kWorldDefault) sim_->Reset(start_mode_);
+    odom_every_ = std::max(1, static_cast<int>(std::lround(sim_->options().physics_rate_hz /
+                                                           std::max(odom_rate_hz_, 1e-3))));
+
+    // Large publisher queues: in lockstep a burst must queue, not drop, on our side.
+    clock_pub_ = nh_.advertise<rosgraph_msgs::Clock>("/clock", 100);
+    scan_pub_ = nh_.advertise<sensor_msgs::LaserScan>("scan", 100);
+    odom_pub_ = nh_.advertise<nav_msgs::Odometry>("odom", 100);
+    truth_pub_ = nh_.advertise<nav_msgs::Odometry>("ground_truth", 100);
+    bumper_pub_ = nh_.advertise<explore::Bumper>("bumper", 100);
+    cmd_sub_ = nh_.subscribe("cmd_vel", 10, &SimNode::OnCmdVel, this);
+    std::vector<std::string> ack_topics;
+    pnh_.param("lockstep_ack_topics", ack_topics, ack_topics);
+    for (const std::string& topic : ack_topics) {
+      acks_[topic] = -1.0;
+      ack_subs_.push_back(nh_.subscribe<std_msgs::Header>(
+          topic, 10, [this, topic](const std_msgs::Header::ConstPtr& h) {
+            std::lock_guard<std::mutex> lock(ack_mutex_);
+            acks_[topic] = std::max(acks_[topic], h->stamp.toSec());
+            ack_cv_.notify_all();
+          }));
+    }
+    reset_srv_ = pnh_.advertiseService("reset", &SimNode::OnReset, this);
+    load_srv_ = pnh_.advertiseService("load_world", &SimNode::OnLoadWorld, this);
+    ROS_INFO("explore_sim: world %s, %d boxes, %s, lidar %d beams at %.1f Hz",
+             sim_->world().yaml_path.c_str(), static_cast<int>(sim_->ray_caster().boxes().size()),
+             real_time_factor_ > 0.0 ? "real-time mode" : "lockstep mode",
+             sim_->options().robot.lidar.num_beams, sim_->options().robot.lidar.rate_hz);
+  }
+
+  void Run() {
+    ros::AsyncSpinner spinner(2);
+    spinner.start();
+    while (ros::ok() && scan_pub_.getNumSubscribers() <
+                            static_cast<uint32_t>(std::max(0, min_scan_subscribers_))) {
+      PublishClock(sim_->time_s());
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    auto wall_start = std::chrono::steady_clock::now();
+    double sim_start = sim_->time_s();
+    while (ros::ok()) {
+      bool scanned = false, bumper_changed = false;
+      double now = 0.0;
+      {
+        std::lock_guard<std::mutex> lock(sim_mutex_);
+        if (reset_epoch_ != seen_epoch_) {
+          // A reset or world load: restart the real-time pacing from here.
+          seen_epoch_ = reset_epoch_;
+          wall_start = std::chrono::steady_clock::now();
+          sim_start = sim_->time_s();
+        }
+        const bool touching = sim_->bumper().any();
+        scanned = sim_->Step();
+        bumper_changed = touching != sim_->bumper().any();
+        now = sim_->time_s();
+        PublishClock(now);
+        if (scanned || sim_->tick() % odom_every_ == 0) PublishOdometry(ros::Time(now));
+        if (scanned || bumper_changed) PublishBumper(ros::Time(now));
+        if (scanned) PublishScan(ros::Time(now));
+      }
+      if (scanned) WaitForAcks(now);
+      if (real_time_factor_ > 0.0) {
+        const auto due = wall_start + std::chrono::duration<double>((now - sim_start) /
+                                                                     real_time_factor_);
+        std::this_thread::sleep_until(due);
+      }
+    }
+    spinner.stop();
+  }
+
+ private:
+  void PublishClock(double t) {
+    rosgraph_msgs::Clock c;
+    c.clock = ros::Time(t);
+    clock_pub_.publish(c);
+  }
+
+  void PublishOdometry(const ros::Time& stamp) {
+    const Pose2& p = sim_->odom_pose();
+    const Twist2& v = sim_->velocity();
+    geometry_msgs::TransformStamped tf;
+    tf.header.stamp = stamp;
+    tf.header.frame_id = odom_frame_;
+    tf.child_frame_id = base_frame_;
+    tf.transform.translation.x = p.x;
+    tf.transform.translation.y = p.y;
+    tf.transform.rotation = YawToQuaternion(p.yaw);
+    tf_.sendTransform(tf);
+
+    nav_msgs::Odometry odom;
+    odom.header = tf.header;
+    odom.child_frame_id = base_frame_;
+    odom.pose.pose.position.x = p.x;
+    odom.pose.pose.position.y = p.y;
+    odom.pose.pose.orientation = tf.transform.rotation;
+    odom.twist.twist.linear.x = v.vx;
+    odom.twist.twist.linear.y = v.vy;
+    odom.twist.twist.angular.z = v.wz;
+    odom_pub_.publish(odom);
+
+    const Pose2& g = sim_->ground_truth();
+    nav_msgs::Odometry truth = odom;
+    truth.header.frame_id = world_frame_;
+    truth.pose.pose.position.x = g.x;
+    truth.pose.pose.position.y = g.y;
+    truth.pose.pose.orientation = YawToQuaternion(g.yaw);
+    truth_pub_.publish(truth);
+  }
+
+  void PublishBumper(const ros::Time& stamp) {
+    explore::Bumper b;
+    b.header.stamp = stamp;
+    b.header.frame_id = base_frame_;
+    b.front = sim_->bumper().front;
+    b.rear = sim_->bumper().rear;
+    bumper_pub_.publish(b);
+  }
+
+  void PublishScan(const ros::Time& stamp) {
+    const sim::LaserScan& s = sim_->last_scan();
+    sensor_msgs::LaserScan msg;
+    msg.header.stamp = stamp;
+    msg.header.frame_id = laser_frame_;
+    msg.angle_min = static_cast<float>(s.angle_min_rad);
+    msg.angle_increment = static_cast<float>(s.angle_increment_rad);
+    msg.angle_max = static_cast<float>(s.angle_min_rad +
+                                       s.angle_increment_rad * (s.ranges_m.size() - 1));
+    msg.time_increment = 0.0f;  // all beams are cast at the stamp
+    msg.scan_time = static_cast<float>(1.0 / sim_->options().robot.lidar.rate_hz);
+    msg.range_min = static_cast<float>(s.range_min_m);
+    msg.range_max = static_cast<float>(s.range_max_m);
+    msg.ranges = s.ranges_m;
+    scan_pub_.publish(msg);
+  }
+
+  // Lockstep: hold simulated time until every ack topic has processed the scan at `stamp`.
+  void WaitForAcks(double stamp) {
+    if (real_time_factor_ > 0.0 || acks_.empty()) return;
+    std::unique_lock<std::mutex> lock(ack_mutex_);
+    const auto deadline =
+        std::chrono::steady_clock::now() + std::chrono::duration<double>(ack_timeout_s_);
+    auto all_acked = [&] {
+      for (const auto& [topic, t] : acks_) {
+        if (t < stamp - 1e-9) return false;
+      }
+      return true;
+    };
+    while (ros::ok() && !all_acked()) {
+      if (ack_cv_.wait_until(lock, deadline) == std::cv_status::timeout) {
+        for (const auto& [topic, t] : acks_) {
+          if (t < stamp - 1e-9) {
+            ROS_WARN_THROTTLE(5.0, "explore_sim: no ack on %s for the scan at %.3f s after %.1f s"
+                              "; continuing", topic.c_str(), stamp, ack_timeout_s_);
+          }
+        }
+        return;
+      }
+    }
+  }
+
+  void OnCmdVel(const geometry_msgs::Twist::ConstPtr& msg) {
+    if (!std::isfinite(msg->linear.x) || !std::isfinite(msg->linear.y) ||
+        !std::isfinite(msg->angular.z)) {
+      ROS_WARN_THROTTLE(5.0, "explore_sim: non-finite cmd_vel ignored; stopping");
+    }
+    std::lock_guard<std::mutex> lock(sim_mutex_);
+    sim_->SetCommand({msg->linear.x, msg->linear.y, msg->angular.z});
+  }
+
+  bool OnReset(explore::ResetSim::Request& req, explore::ResetSim::Response& res) {
+    sim::StartMode mode;
+    if (!ParseStartMode(req.mode, &mode)) {
+      res.success = false;
+      res.message = "unknown mode '" + req.mode + "' (use '', fixed, list or random)";
+      return true;
+    }
+    std::lock_guard<std::mutex> lock(sim_mutex_);
+    try {
+      const Pose2 p = sim_->Reset(mode, {req.pose.x, req.pose.y, req.pose.theta}, req.seed);
+      res.pose.x = p.x;
+      res.pose.y = p.y;
+      res.pose.theta = p.yaw;
+      res.success = true;
+      res.message = "reset";
+      ++reset_epoch_;
+      PublishOdometry(ros::Time(sim_->time_s()));
+    } catch (const std::exception& e) {
+      res.success = false;
+      res.message = e.what();
+    }
+    return true;
+  }
+
+  bool OnLoadWorld(explore::LoadWorld::Request& req, explore::LoadWorld::Response& res) {
+    try {
+      grid::World world = grid::LoadWorld(req.path);
+      std::lock_guard<std::mutex> lock(sim_mutex_);
+      sim_->LoadWorld(std::move(world));
+      ++reset_epoch_;
+      res.success = true;
+      res.message = "loaded " + sim_->world().yaml_path;
+    } catch (const std::exception& e) {
+      res.success = false;
+      res.message = e.what();
+    }
+    return true;
+  }
+
+  ros::NodeHandle nh_;
+  ros::NodeHandle pnh_;
+  std::unique_ptr<sim::Simulator> sim_;
+  std::mutex sim_mutex_;
+  ros::Publisher clock_pub_, scan_pub_, odom_pub_, truth_pub_, bumper_pub_;
+  ros::Subscriber cmd_sub_;
+  std::vector<ros::Subscriber> ack_subs_;
+  ros::ServiceServer reset_srv_, load_srv_;
+  tf2_ros::TransformBroadcaster tf_;
+  std::mutex ack_mutex_;
+  std::condition_variable ack_cv_;
+  std::map<std::string, double> acks_;
+  double real_time_factor_ = 0.0;
+  double odom_rate_hz_ = 40.0;
+  double ack_timeout_s_ = 5.0;
+  int min_scan_subscribers_ = 0;
+  int odom_every_ = 2;
+  int64_t reset_epoch_ = 0, seen_epoch_ = 0;
+  sim::StartMode start_mode_ = sim::StartMode::kWorldDefault;
+  std::string world_frame_, odom_frame_, base_frame_, laser_frame_;
+};
+
+}  // namespace
+}  // namespace explore
+
+int main(int argc, char** argv) {
+  ros::init(argc, argv, "explore_sim");
+  try {
+    explore::SimNode node;
+    node.Run();
+  } catch (const std::exception& e) {
+    ROS_FATAL("explore_sim: %s", e.what());
+    return 1;
+  }
+  return 0;
+}

@@ -58,10 +58,10 @@ target_link_libraries(_core PRIVATE explore_core)
 set_target_properties(_core PROPERTIES LIBRARY_OUTPUT_DIRECTORY
   ${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_PYTHON_DESTINATION})
 
+# Scripts run from the source tree (`#!/usr/bin/env python3`, the venv on PATH through the env
+# hook); catkin_install_python would add devel relays that rosrun sees as duplicates.
 file(GLOB EXPLORE_SCRIPTS scripts/*)
-if(EXPLORE_SCRIPTS)
-  catkin_install_python(PROGRAMS ${EXPLORE_SCRIPTS} DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
-endif()
+install(PROGRAMS ${EXPLORE_SCRIPTS} DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 install(TARGETS explore_core explore_sim
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}

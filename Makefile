@@ -50,12 +50,19 @@ $(VENV)/.stamp: requirements.txt
 	@touch $@
 
 build: venv
-	@mkdir -p $(WS)/src
-	@[ -L $(WS)/src/explore ] || ln -sfn $(ROOT) $(WS)/src/explore
+	@# ws/src/explore mirrors the repository root with one link per top-level entry, leaving
+	@# out ws/ itself: a link to the root would put the workspace inside its own package, and
+	@# rosrun/roslaunch would then find every executable twice.
+	@mkdir -p $(WS)/src/explore
+	@find $(WS)/src/explore -maxdepth 1 -type l ! -exec test -e {} \; -delete
+	@for f in $(ROOT)/*; do case "$${f##*/}" in ws) ;; *) ln -sfn "$$f" $(WS)/src/explore/; esac; done
 	@cd $(WS) && catkin_make -j$(JOBS) -DCMAKE_BUILD_TYPE=Release \
 	  -DPYTHON_EXECUTABLE=$(PY) -DEXPLORE_VENV_DIR=$(VENV) \
 	  -Dpybind11_DIR=$$($(PY) -m pybind11 --cmakedir) > $(WS)/build.log 2>&1 \
 	  || { tail -n 60 $(WS)/build.log; exit 1; }
+	@# catkin's env.sh sources setup.sh with the command's own arguments, so `env.sh CMD --help`
+	@# reaches _setup_util.py and breaks the environment; source it from a function instead.
+	@sed -i 's|^\. "$$_CATKIN_SETUP_DIR/setup.sh"$$|_explore_setup() { . "$$_CATKIN_SETUP_DIR/setup.sh"; }; _explore_setup|' $(WS)/devel/env.sh
 	@echo "build: ok (log in ws/build.log)"
 
 test: build

@@ -79,7 +79,7 @@ class SimLockstepTest(unittest.TestCase):
 
     def test_1_scans_at_the_lidar_rate_without_gaps(self) -> None:
         stamps = self.wait_scans(40)
-        gaps = [b - a for a, b in zip(stamps, stamps[1:])]
+        gaps = [b - a for a, b in zip(stamps, stamps[1:], strict=False)]
         for g in gaps:
             self.assertAlmostEqual(g, 1.0 / 8.0, places=6)
         scan = self.last_scan

@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 from PIL import Image
+from scipy import ndimage
 
 # map_server trinary pixel values written by our tools (negate: 0).
 FREE_PIXEL = 254
@@ -46,11 +47,11 @@ class WorldSpec:
 
 
 def rasterize_walls(spec: WorldSpec) -> tuple[np.ndarray, tuple[float, float]]:
-    """Occupancy image (row 0 = max y; 0 occupied, 254 free) and the world origin (x, y) in m.
+    """Occupancy image (row 0 = max y; map_server trinary pixels) and the world origin (x, y) in m.
 
     A cell is occupied when its centre lies inside any wall box; the image covers the walls'
-    bounding box plus margin_m, and everything outside the outer walls stays free space that the
-    simulator's frame closes off.
+    bounding box plus margin_m; free cells connected to the image border (outside the outer
+    walls) are unknown.
     """
     corners = []
     for w in spec.walls:
@@ -73,6 +74,11 @@ def rasterize_walls(spec: WorldSpec) -> tuple[np.ndarray, tuple[float, float]]:
         u, v = c * dx + s * dy, -s * dx + c * dy
         occupied |= (np.abs(u) <= 0.5 * w.length_m) & (np.abs(v) <= 0.5 * w.thickness_m)
     image = np.where(occupied, OCCUPIED_PIXEL, FREE_PIXEL).astype(np.uint8)
+    # Free space reachable from the image border lies outside the building: mark it unknown so
+    # that ground-truth free space (the exploration rate's denominator) is the interior only.
+    labels, _ = ndimage.label(~occupied)
+    outside = np.unique(np.concatenate([labels[0], labels[-1], labels[:, 0], labels[:, -1]]))
+    image[np.isin(labels, outside[outside > 0])] = UNKNOWN_PIXEL
     return image[::-1].copy(), (float(lo[0]), float(lo[1]))
 
 

@@ -1,0 +1,305 @@
+"""Component speed side by side with reference libraries, measured in the same run.
+
+    benchmark [--only lidar,sim] [--json out.json] [--quick]
+
+Each benchmark prints human-readable lines and adds one entry to the JSON document:
+  lidar: our exact ray caster against pybullet's rayTestBatch on the same rays (one thread),
+         with the error of each against an exact float64 reference.
+  sim:   the simulator's real-time factor in-process (core_rtf) and through ROS in lockstep
+         (ros_rtf), 720-beam lidar at 8 Hz, the robot driving.
+Ratios, not absolute times, are the figures to compare across machines.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import signal
+import socket
+import subprocess
+import sys
+import tempfile
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from explore import _core, config
+
+Result = dict[str, Any]
+
+
+def _best_of(fn: Callable[[], None], repeats: int) -> float:
+    """Minimum wall time in seconds of fn over repeats (the least disturbed run)."""
+    best = math.inf
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        best = min(best, time.perf_counter() - t0)
+    return best
+
+
+def random_box_world(
+    n_boxes: int, size_m: float, seed: int
+) -> list[tuple[float, float, float, float]]:
+    """n_boxes axis-aligned boxes (min_x, min_y, max_x, max_y) of 0.2-1.2 m in a size_m square."""
+    rng = np.random.default_rng(seed)
+    boxes = []
+    for _ in range(n_boxes):
+        w, h = rng.uniform(0.2, 1.2, size=2)
+        x, y = rng.uniform(-size_m / 2, size_m / 2 - max(w, h), size=2)
+        boxes.append((float(x), float(y), float(x + w), float(y + h)))
+    return boxes
+
+
+def exact_ranges(boxes: np.ndarray, rays: np.ndarray, max_range: float) -> np.ndarray:
+    """Reference distances by a vectorised float64 slab test of every ray against every box."""
+    out = np.full(len(rays), np.inf)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        for start in range(0, len(rays), 2048):
+            r = rays[start : start + 2048]
+            ox, oy, dx, dy = (r[:, i : i + 1] for i in range(4))
+            tx0, tx1 = (boxes[:, 0] - ox) / dx, (boxes[:, 2] - ox) / dx
+            ty0, ty1 = (boxes[:, 1] - oy) / dy, (boxes[:, 3] - oy) / dy
+            enter = np.maximum(np.minimum(tx0, tx1), np.minimum(ty0, ty1))
+            leave = np.minimum(np.maximum(tx0, tx1), np.maximum(ty0, ty1))
+            hit = (enter <= leave) & (leave >= 0)
+            t = np.where(hit, np.maximum(enter, 0.0), np.inf)
+            best = np.nanmin(np.where(np.isnan(t), np.inf, t), axis=1)
+            out[start : start + 2048] = np.where(best <= max_range, best, np.inf)
+    return out
+
+
+def bench_lidar(quick: bool) -> Result:
+    """Our BoxRayCaster against pybullet.rayTestBatch: 360 beams of 10 m, 200 boxes, 20 x 20 m."""
+    import pybullet
+
+    boxes = random_box_world(200, 20.0, seed=1)
+    box_arr = np.array(boxes)
+    caster = _core.BoxRayCaster([_core.Box2(*b) for b in boxes], 0.5)
+    rng = np.random.default_rng(2)
+    n_poses = 40 if quick else 200
+    beams, max_range = 360, 10.0
+    origins = []
+    while len(origins) < n_poses:
+        x, y = rng.uniform(-9.5, 9.5, size=2)
+        if caster.distance_to_nearest(float(x), float(y), 0.3) >= 0.3:
+            origins.append((x, y))
+    angles = np.arange(beams) * (2 * math.pi / beams) - math.pi
+    rays = np.array(
+        [(x, y, math.cos(a), math.sin(a)) for x, y in origins for a in angles], dtype=np.float64
+    )
+    reference = exact_ranges(box_arr, rays, max_range)
+
+    ours = np.empty(len(rays))
+
+    def run_ours() -> None:
+        ours[:] = caster.cast_many(rays, max_range)
+
+    client = pybullet.connect(pybullet.DIRECT)
+    try:
+        for b in boxes:
+            half = [(b[2] - b[0]) / 2, (b[3] - b[1]) / 2, 0.5]
+            shape = pybullet.createCollisionShape(pybullet.GEOM_BOX, halfExtents=half)
+            pybullet.createMultiBody(
+                0, shape, basePosition=[(b[0] + b[2]) / 2, (b[1] + b[3]) / 2, 0.5]
+            )
+        z = 0.1
+        starts = np.column_stack([rays[:, 0], rays[:, 1], np.full(len(rays), z)])
+        ends = starts + np.column_stack([rays[:, 2], rays[:, 3], np.zeros(len(rays))]) * max_range
+        batch = 16000  # below pybullet's per-call ray limit
+        chunks = [
+            (starts[i : i + batch].tolist(), ends[i : i + batch].tolist())
+            for i in range(0, len(rays), batch)
+        ]
+        theirs = np.empty(len(rays))
+
+        def run_pybullet() -> None:
+            k = 0
+            for s, e in chunks:
+                for hit in pybullet.rayTestBatch(s, e, numThreads=1):
+                    theirs[k] = hit[2] * max_range if hit[0] >= 0 else np.inf
+                    k += 1
+
+        repeats = 2 if quick else 5
+        t_ours = _best_of(run_ours, repeats)
+        t_pb = _best_of(run_pybullet, repeats)
+    finally:
+        pybullet.disconnect(client)
+
+    def errors(got: np.ndarray) -> tuple[float, float, int]:
+        """Max error over beams where both hit,
+        fraction of beams off by more than 1 cm, and the hit/miss disagreements."""
+        both = np.isfinite(reference) & np.isfinite(got)
+        mismatched = int((np.isfinite(reference) != np.isfinite(got)).sum())
+        err = np.abs(got[both] - reference[both])
+        max_err = float(err.max()) if err.size else 0.0
+        frac = float(((err > 0.01).sum() + mismatched) / len(rays))
+        return max_err, frac, mismatched
+
+    max_err, frac, mismatched = errors(ours)
+    if mismatched:
+        max_err = math.inf  # a beam that misses a wall is no 1 mm error
+    pb_err, pb_frac, pb_mismatched = errors(theirs)
+    res = {
+        "rays": len(rays),
+        "rays_per_s": len(rays) / t_ours,
+        "pybullet_rays_per_s": len(rays) / t_pb,
+        "speedup": t_pb / t_ours,
+        "max_error_m": max_err,
+        "beams_off_by_1cm": frac,
+        "pybullet_max_error_m": pb_err,
+        "pybullet_beams_off_by_1cm": pb_frac,
+        "pybullet_hit_miss_disagreements": pb_mismatched,
+    }
+    print(
+        f"lidar: {res['rays_per_s'] / 1e6:.2f} M rays/s, pybullet"
+        f" {res['pybullet_rays_per_s'] / 1e6:.3f} M rays/s: speedup {res['speedup']:.1f}x"
+    )
+    print(
+        f"lidar: max error {max_err:.2e} m; pybullet {pb_frac * 100:.2f}% of beams off by > 1 cm"
+        f" ({pb_mismatched} hit where the exact test misses or the reverse)"
+    )
+    return res
+
+
+def _drive_pattern(step: int) -> _core.Twist2:
+    """A deterministic wander: speeds change every 2 s so the robot turns, strafes and bumps."""
+    phase = step // 160
+    rng = np.random.default_rng(phase)
+    vx, vy, wz = rng.uniform(-1, 1), rng.uniform(-0.6, 0.6), rng.uniform(-2, 2)
+    return _core.Twist2(float(vx), float(vy), float(wz))
+
+
+def core_rtf(world: str, sim_seconds: float) -> tuple[float, int]:
+    """Simulated seconds per wall second of the in-process core; also the contact count."""
+    sim = config.make_simulator(world, seed=0)
+    steps = int(sim_seconds / sim.dt_s)
+    contacts = 0
+    t0 = time.perf_counter()
+    for chunk in range(0, steps, 160):
+        sim.set_command(_drive_pattern(chunk))
+        sim.run(160)
+        contacts = sim.collision_count
+    wall = time.perf_counter() - t0
+    return sim_seconds / wall, contacts
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def ros_rtf(world: str, wall_seconds: float) -> float:
+    """Simulated seconds per wall second of explore_sim in lockstep behind a scan consumer that
+    acknowledges every scan (what the SLAM node does), on a private roscore."""
+    port = _free_port()
+    env = dict(os.environ, ROS_MASTER_URI=f"http://127.0.0.1:{port}", ROS_HOSTNAME="127.0.0.1")
+    env.pop("ROS_IP", None)
+    launch = Path(tempfile.mkdtemp()) / "bench_sim.launch"
+    launch.write_text(
+        f"""<launch>
+  <param name="/use_sim_time" value="true"/>
+  <rosparam command="load" file="{config.CONFIG_DIR / "robot.yaml"}" ns="robot"/>
+  <node pkg="explore" type="explore_sim" name="explore_sim" required="true">
+    <rosparam command="load" file="{config.CONFIG_DIR / "sim.yaml"}"/>
+    <param name="world" value="{config.resolve_world(world)}"/>
+    <param name="real_time_factor" value="0.0"/>
+    <rosparam param="lockstep_ack_topics">[/bench/scan_ack]</rosparam>
+    <param name="min_scan_subscribers" value="1"/>
+  </node>
+</launch>
+"""
+    )
+    # roslaunch starts its own master on the private port.
+    proc = subprocess.Popen(
+        ["roslaunch", "-p", str(port), str(launch)],
+        env=env,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
+    try:
+        code = (
+            "import rospy, time, sys\n"
+            "from sensor_msgs.msg import LaserScan\n"
+            "from std_msgs.msg import Header\n"
+            "from geometry_msgs.msg import Twist\n"
+            "rospy.init_node('bench_consumer')\n"
+            "ack = rospy.Publisher('/bench/scan_ack', Header, queue_size=10)\n"
+            "cmd = rospy.Publisher('/cmd_vel', Twist, queue_size=10)\n"
+            "stamps = []\n"
+            "def on_scan(m):\n"
+            "    stamps.append((time.perf_counter(), m.header.stamp.to_sec()))\n"
+            "    t = Twist(); t.linear.x = 0.3; t.angular.z = 0.5\n"
+            "    cmd.publish(t)\n"
+            "    ack.publish(Header(stamp=m.header.stamp))\n"
+            "rospy.Subscriber('/scan', LaserScan, on_scan, queue_size=100)\n"
+            "t_end = time.perf_counter() + 60\n"
+            "while len(stamps) < 5 and time.perf_counter() < t_end: time.sleep(0.01)\n"
+            "if len(stamps) < 5: sys.exit('explore_sim published no scans within 60 s')\n"
+            f"time.sleep({wall_seconds})\n"
+            "(w0, s0), (w1, s1) = stamps[4], stamps[-1]\n"
+            "print((s1 - s0) / (w1 - w0))\n"
+        )
+        out = subprocess.run(
+            [sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=120
+        )
+        if out.returncode != 0:
+            raise RuntimeError(f"ROS consumer failed: {out.stderr.strip()[-500:]}")
+        return float(out.stdout.strip().splitlines()[-1])
+    finally:
+        proc.send_signal(signal.SIGINT)
+        try:
+            proc.wait(timeout=15)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+
+
+def bench_sim(quick: bool) -> Result:
+    """Real-time factor of the simulator in-process and through ROS (lockstep)."""
+    world = "complex"
+    rtf, contacts = core_rtf(world, 60.0 if quick else 300.0)
+    print(
+        f"sim: core_rtf {rtf:.0f}x real time on '{world}' (720 beams at 8 Hz, {contacts} contacts)"
+    )
+    rtf_ros = ros_rtf(world, 3.0 if quick else 10.0)
+    print(f"sim: ros_rtf {rtf_ros:.1f}x real time through ROS in lockstep with a scan consumer")
+    return {"core_rtf": rtf, "ros_rtf": rtf_ros, "world": world}
+
+
+BENCHMARKS: dict[str, Callable[[bool], Result]] = {"lidar": bench_lidar, "sim": bench_sim}
+
+
+def _finite(value: Any) -> Any:
+    """JSON has no infinity: non-finite floats become null."""
+    if isinstance(value, dict):
+        return {k: _finite(v) for k, v in value.items()}
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    parser.add_argument(
+        "--only", default=",".join(BENCHMARKS), help=f"comma list of {', '.join(BENCHMARKS)}"
+    )
+    parser.add_argument("--json", type=Path, help="write the figures to this JSON file")
+    parser.add_argument("--quick", action="store_true", help="fewer repetitions (smoke test)")
+    args = parser.parse_args(argv)
+    names = [n.strip() for n in args.only.split(",") if n.strip()]
+    unknown = [n for n in names if n not in BENCHMARKS]
+    if unknown:
+        parser.error(f"unknown benchmark(s) {unknown}; known: {', '.join(BENCHMARKS)}")
+    results = {name: BENCHMARKS[name](args.quick) for name in names}
+    if args.json:
+        args.json.write_text(json.dumps(_finite(results), indent=2, allow_nan=False) + "\n")
+        print(f"wrote {args.json}")
+    return 0

@@ -1,7 +1,7 @@
 # explore: one-command setup, build and test. See README.md.
 #   make setup   install Debian packages, create .venv, build the catkin workspace ws/ (idempotent)
 #   make test    gtest + pytest + rostest; fails if any test fails or if none ran
-#   make demo    the simulator with rviz and keyboard teleop
+#   make demo    the simulator with rviz, driven by keyboard teleop in this terminal
 #   make lint    ruff on the Python code
 SHELL := /bin/bash
 ROOT := $(CURDIR)
@@ -73,7 +73,9 @@ lint: venv
 	$(VENV)/bin/ruff format --check src scripts test
 
 demo: build
-	$(WS)/devel/env.sh roslaunch explore sim.launch rviz:=true teleop:=true
+	@$(WS)/devel/env.sh roslaunch explore sim.launch rviz:=true world:=$(or $(WORLD),simple) & \
+	  launch=$$!; trap 'kill -INT $$launch; wait $$launch' EXIT; sleep 3; \
+	  $(WS)/devel/env.sh rosrun explore teleop
 
 clean:
 	rm -rf $(WS)

@@ -1,13 +1,12 @@
 <launch>
   <!-- The simulator alone: explore_sim, the robot model, optionally rviz and keyboard teleop.
-       roslaunch explore sim.launch world:=complex rviz:=true teleop:=true -->
+       roslaunch explore sim.launch world:=complex rviz:=true -->
   <arg name="world" default="simple" doc="shipped world name, or use world_yaml"/>
   <arg name="world_yaml" default="$(find explore)/worlds/$(arg world).yaml"/>
   <arg name="real_time_factor" default="1.0" doc="0 = lockstep as fast as possible"/>
   <arg name="seed" default="0"/>
   <arg name="start_mode" default="" doc="'' world default | fixed | list | random"/>
   <arg name="rviz" default="false"/>
-  <arg name="teleop" default="false" doc="keyboard teleop in this terminal"/>
   <arg name="sim_yaml" default="$(find explore)/config/sim.yaml"/>
 
   <param name="/use_sim_time" value="true"/>
@@ -21,8 +20,9 @@
     <param name="start_mode" value="$(arg start_mode)"/>
   </node>
 
+  <!-- Without SLAM there is no map frame yet: view the simulator in odom. -->
+  <arg name="fixed_frame" default="odom"/>
   <node if="$(arg rviz)" pkg="rviz" type="rviz" name="rviz"
-        args="-d $(find explore)/config/explore.rviz"/>
-  <node if="$(arg teleop)" pkg="explore" type="teleop" name="teleop" output="screen"
-        launch-prefix="" required="false"/>
+        args="-d $(find explore)/config/explore.rviz -f $(arg fixed_frame)"/>
+  <!-- Drive it from a second terminal: ws/devel/env.sh rosrun explore teleop -->
 </launch>

@@ -19,6 +19,8 @@ find_package(catkin REQUIRED COMPONENTS
 find_package(Eigen3 REQUIRED NO_MODULE)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(BULLET REQUIRED IMPORTED_TARGET bullet)
+find_package(Ceres REQUIRED)
+find_package(ompl REQUIRED)
 find_package(yaml-cpp REQUIRED)
 find_package(PNG REQUIRED)
 set(PYBIND11_PYTHON_VERSION ${PYTHON_VERSION})
@@ -40,11 +42,20 @@ catkin_package(
                  nav_msgs rosgraph_msgs tf2_ros visualization_msgs)
 
 # ROS-free C++ core: every src/<subsystem>/*.cpp except the tests beside them.
-file(GLOB EXPLORE_CORE_SOURCES CONFIGURE_DEPENDS src/grid/*.cpp src/sim/*.cpp)
-list(FILTER EXPLORE_CORE_SOURCES EXCLUDE REGEX "_test\\.cpp$")
+set(EXPLORE_SUBSYSTEMS grid sim)
+set(EXPLORE_CORE_SOURCES)
+set(EXPLORE_GTEST_SOURCES)
+foreach(SUB ${EXPLORE_SUBSYSTEMS})
+  file(GLOB SUB_SOURCES CONFIGURE_DEPENDS src/${SUB}/*.cpp)
+  file(GLOB SUB_TESTS CONFIGURE_DEPENDS src/${SUB}/*_test.cpp)
+  list(FILTER SUB_SOURCES EXCLUDE REGEX "_test\\.cpp$")
+  list(APPEND EXPLORE_CORE_SOURCES ${SUB_SOURCES})
+  list(APPEND EXPLORE_GTEST_SOURCES ${SUB_TESTS})
+endforeach()
 add_library(explore_core ${EXPLORE_CORE_SOURCES})
-target_include_directories(explore_core PUBLIC include)
-target_link_libraries(explore_core PUBLIC Eigen3::Eigen PkgConfig::BULLET yaml-cpp PNG::PNG)
+target_include_directories(explore_core PUBLIC include ${OMPL_INCLUDE_DIRS})
+target_link_libraries(explore_core PUBLIC Eigen3::Eigen Ceres::ceres PkgConfig::BULLET yaml-cpp
+  PNG::PNG ${OMPL_LIBRARIES})
 
 # Thin ROS nodes.
 include_directories(${catkin_INCLUDE_DIRS})
@@ -53,7 +64,9 @@ target_link_libraries(explore_sim explore_core ${catkin_LIBRARIES})
 add_dependencies(explore_sim ${PROJECT_NAME}_generate_messages_cpp)
 
 # Python bindings: explore._core
-pybind11_add_module(_core NO_EXTRAS src/bindings/module.cpp)
+# One bindings file per subsystem (src/bindings/<subsystem>_bindings.cpp), joined in module.cpp.
+set(EXPLORE_BINDING_SOURCES src/bindings/module.cpp)
+pybind11_add_module(_core NO_EXTRAS ${EXPLORE_BINDING_SOURCES})
 target_link_libraries(_core PRIVATE explore_core)
 set_target_properties(_core PROPERTIES LIBRARY_OUTPUT_DIRECTORY
   ${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_PYTHON_DESTINATION})
@@ -72,7 +85,6 @@ install(DIRECTORY launch urdf worlds config DESTINATION ${CATKIN_PACKAGE_SHARE_D
 
 if(CATKIN_ENABLE_TESTING)
   # gtests live beside the code they test (src/<subsystem>/foo_test.cpp).
-  file(GLOB EXPLORE_GTEST_SOURCES CONFIGURE_DEPENDS src/grid/*_test.cpp src/sim/*_test.cpp)
   catkin_add_gtest(explore_core_test ${EXPLORE_GTEST_SOURCES})
   target_link_libraries(explore_core_test explore_core gtest_main)
   target_compile_definitions(explore_core_test PRIVATE

@@ -14,6 +14,8 @@
 
   <build_depend>message_generation</build_depend>
   <build_depend>libbullet-dev</build_depend>
+  <build_depend>libceres-dev</build_depend>
+  <build_depend>libompl-dev</build_depend>
   <build_depend>eigen</build_depend>
   <build_depend>pybind11-dev</build_depend>
   <build_depend>yaml-cpp</build_depend>

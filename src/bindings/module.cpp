@@ -11,6 +11,10 @@
 namespace py = pybind11;
 using namespace explore;  // NOLINT: a .cpp translation unit, never included
 
+namespace explore {
+void BindNav(py::module_& m);
+}  // namespace explore
+
 namespace {
 
 py::array_t<int8_t> CellsArray(const grid::GridMap& m) {
@@ -229,4 +233,6 @@ PYBIND11_MODULE(_core, m) {
         std::copy(r.begin(), r.end(), a.mutable_data());
         return a;
       });
+
+  explore::BindNav(m);
 }

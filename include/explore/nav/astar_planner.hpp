@@ -1,0 +1,91 @@
+#pragma once
+// Grid A*: 8-connected, exact sqrt(2) diagonals, octile heuristic, cost-aware, no corner cutting.
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "explore/grid/geometry.hpp"
+#include "explore/nav/costmap.hpp"
+#include "explore/nav/radix_heap.hpp"
+
+namespace explore::nav {
+
+/// Outcome of a planning request; callers act on it (navigation2 style).
+enum class PlanStatus {
+  kSuccess,        ///< a path from start to goal
+  kStartOutOfMap,  ///< the start lies outside the costmap
+  kGoalOutOfMap,   ///< the goal lies outside the costmap
+  kStartBlocked,   ///< start in collision and no free cell within start_escape_radius_m
+  kGoalBlocked,    ///< goal in collision or unknown, and no reachable cell within goal_tolerance_m
+  kNoPath,         ///< start and goal are free but not connected
+  kTimedOut,       ///< gave up after max_expansions or the time budget
+};
+
+/// Human-readable name of a status ("no_path", ...), used in action results and logs.
+const char* ToString(PlanStatus status);
+
+struct AStarOptions {
+  double cost_factor = 3.0;           ///< step cost = length * (1 + cost_factor * cost / 252)
+  double start_escape_radius_m = 0.5; ///< search this far for a free cell when the start is blocked
+  double goal_tolerance_m = 0.5;      ///< move a blocked goal to a reachable cell this close
+  int64_t max_expansions = 0;         ///< 0 = no limit
+  double time_budget_s = 1.0;         ///< wall-clock budget, 0 = no limit
+};
+
+struct PlanResult {
+  PlanStatus status = PlanStatus::kNoPath;
+  std::vector<Eigen::Vector2i> cells;  ///< start to goal, map cells
+  std::vector<Eigen::Vector2d> path_m; ///< cell centres, world frame, metres
+  double cost = 0.0;                   ///< path cost in cell lengths, cost-weighted
+  double length_m = 0.0;               ///< geometric length of the cell path
+  bool start_moved = false;            ///< start escaped to the nearest free cell
+  bool goal_moved = false;             ///< goal moved to the nearest reachable cell
+  int64_t expansions = 0;
+  bool ok() const { return status == PlanStatus::kSuccess; }
+};
+
+/// A* over a Costmap's padded cost array. Keeps its search buffers between calls, so repeated
+/// plans on the same map allocate nothing. Not thread-safe; use one planner per thread.
+class AStarPlanner {
+ public:
+  explicit AStarPlanner(AStarOptions options = {});
+
+  /// Plans between world points (metres).
+  PlanResult Plan(const Costmap& costmap, const Eigen::Vector2d& start_m,
+                  const Eigen::Vector2d& goal_m);
+  /// Plans between map cells.
+  PlanResult PlanCells(const Costmap& costmap, Eigen::Vector2i start, Eigen::Vector2i goal);
+
+  const AStarOptions& options() const { return options_; }
+
+ private:
+  struct HeapItem {
+    uint32_t g_bits;  // float bits of g when pushed: a stale entry no longer matches
+    int32_t index;    // padded cell index
+    uint16_t x, y;    // padded cell coordinates, so no division per expansion
+  };
+  // Everything the search keeps per cell, together in one cache line access.
+  struct Node {
+    double g;        // cost from the start
+    int32_t parent;  // padded index, -1 at the start
+    // 2 * generation_ = open, 2 * generation_ + 1 = closed, smaller = not seen this search;
+    // the stamp makes clearing between searches unnecessary.
+    uint32_t state;
+  };
+  /// A* from start to goal (padded indices); true when the goal was reached. On failure the
+  /// whole component of the start is closed, each closed cell with its optimal cost.
+  bool Search(const Costmap& costmap, int start, int goal, PlanResult* result);
+  /// Traversable cells within radius_m of a cell (padded indices), nearest first.
+  std::vector<int> TraversableNear(const Costmap& costmap, int cx, int cy, double radius_m) const;
+  void Extract(const Costmap& costmap, int goal, PlanResult* result) const;
+  bool Closed(int i) const { return nodes_[i].state == 2 * generation_ + 1; }
+
+  AStarOptions options_;
+  std::vector<Node> nodes_;
+  RadixHeap<HeapItem> heap_;  // keyed by the float bits of f (monotone for positive floats)
+  uint32_t generation_ = 0;
+  double step_mult_[256];
+};
+
+}  // namespace explore::nav

@@ -1,0 +1,224 @@
+#include "explore/nav/astar_planner.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+
+namespace explore::nav {
+namespace {
+
+constexpr float kSqrt2 = 1.41421356237309504880f;
+constexpr double kSqrt2d = 1.41421356237309504880;
+
+inline uint32_t FloatBits(float f) {
+  uint32_t u;
+  std::memcpy(&u, &f, sizeof(u));
+  return u;
+}
+
+// Octile distance: the exact 8-connected length between cells on an empty grid.
+inline float Octile(int dx, int dy) {
+  dx = std::abs(dx);
+  dy = std::abs(dy);
+  return dx > dy ? dx + (kSqrt2 - 1.0f) * dy : dy + (kSqrt2 - 1.0f) * dx;
+}
+
+}  // namespace
+
+const char* ToString(PlanStatus status) {
+  switch (status) {
+    case PlanStatus::kSuccess: return "success";
+    case PlanStatus::kStartOutOfMap: return "start_out_of_map";
+    case PlanStatus::kGoalOutOfMap: return "goal_out_of_map";
+    case PlanStatus::kStartBlocked: return "start_blocked";
+    case PlanStatus::kGoalBlocked: return "goal_blocked";
+    case PlanStatus::kNoPath: return "no_path";
+    case PlanStatus::kTimedOut: return "timed_out";
+  }
+  return "unknown";
+}
+
+AStarPlanner::AStarPlanner(AStarOptions options) : options_(options) {
+  for (int c = 0; c < 256; ++c) {
+    step_mult_[c] = static_cast<double>(
+        1.0 + options_.cost_factor * std::min(c, static_cast<int>(Costmap::kMaxNonLethal)) /
+                  Costmap::kMaxNonLethal);
+  }
+}
+
+PlanResult AStarPlanner::Plan(const Costmap& costmap, const Eigen::Vector2d& start_m,
+                              const Eigen::Vector2d& goal_m) {
+  Eigen::Vector2i s, g;
+  costmap.WorldToCell(start_m.x(), start_m.y(), &s.x(), &s.y());
+  costmap.WorldToCell(goal_m.x(), goal_m.y(), &g.x(), &g.y());
+  return PlanCells(costmap, s, g);
+}
+
+std::vector<int> AStarPlanner::TraversableNear(const Costmap& costmap, int cx, int cy,
+                                               double radius_m) const {
+  const int r = static_cast<int>(std::floor(radius_m / costmap.resolution_m()));
+  std::vector<std::pair<int, int>> cells;  // (squared distance, padded index)
+  for (int dy = -r; dy <= r; ++dy) {
+    for (int dx = -r; dx <= r; ++dx) {
+      const int d2 = dx * dx + dy * dy;
+      if (d2 > r * r || !costmap.Traversable(cx + dx, cy + dy)) continue;
+      cells.emplace_back(d2, costmap.Index(cx + dx, cy + dy));
+    }
+  }
+  std::sort(cells.begin(), cells.end());
+  std::vector<int> out;
+  out.reserve(cells.size());
+  for (const auto& c : cells) out.push_back(c.second);
+  return out;
+}
+
+PlanResult AStarPlanner::PlanCells(const Costmap& costmap, Eigen::Vector2i start,
+                                   Eigen::Vector2i goal) {
+  PlanResult result;
+  if (!costmap.InBounds(start.x(), start.y())) {
+    result.status = PlanStatus::kStartOutOfMap;
+    return result;
+  }
+  if (!costmap.InBounds(goal.x(), goal.y())) {
+    result.status = PlanStatus::kGoalOutOfMap;
+    return result;
+  }
+  int s = costmap.Index(start.x(), start.y());
+  if (!costmap.Traversable(start.x(), start.y())) {
+    const auto near = TraversableNear(costmap, start.x(), start.y(), options_.start_escape_radius_m);
+    if (near.empty()) {
+      result.status = PlanStatus::kStartBlocked;
+      return result;
+    }
+    s = near.front();
+    result.start_moved = true;
+  }
+  std::vector<int> goals{costmap.Index(goal.x(), goal.y())};
+  if (!costmap.Traversable(goal.x(), goal.y())) {
+    goals = TraversableNear(costmap, goal.x(), goal.y(), options_.goal_tolerance_m);
+    if (goals.empty()) {
+      result.status = PlanStatus::kGoalBlocked;
+      return result;
+    }
+    result.goal_moved = true;
+  }
+  if (Search(costmap, s, goals.front(), &result)) {
+    Extract(costmap, goals.front(), &result);
+    return result;
+  }
+  if (result.status == PlanStatus::kTimedOut) return result;
+  // The failed search closed the whole component of the start with optimal costs, so the
+  // nearest reachable goal candidate can be read off directly.
+  for (size_t k = 1; k < goals.size(); ++k) {
+    if (Closed(goals[k])) {
+      Extract(costmap, goals[k], &result);
+      return result;
+    }
+  }
+  result.status = result.goal_moved ? PlanStatus::kGoalBlocked : PlanStatus::kNoPath;
+  return result;
+}
+
+bool AStarPlanner::Search(const Costmap& costmap, int start, int goal, PlanResult* result) {
+  const int stride = costmap.padded_stride();
+  const size_t n = static_cast<size_t>(stride) * (costmap.height() + 2);
+  if (nodes_.size() != n) {
+    nodes_.assign(n, Node{0.0, -1, 0});
+    generation_ = 0;
+  }
+  if (++generation_ >= 0x7fffffffu) {  // stamps would overflow: clear once
+    for (Node& node : nodes_) node.state = 0;
+    generation_ = 1;
+  }
+  const uint32_t open = 2 * generation_, closed = open + 1;
+  const uint8_t* cost = costmap.padded_costs();
+  Node* nodes = nodes_.data();
+  const int gx = goal % stride, gy = goal / stride;
+  const int dxs[8] = {1, -1, 0, 0, 1, -1, 1, -1};
+  const int dys[8] = {0, 0, 1, -1, 1, 1, -1, -1};
+  int offs[8];
+  for (int k = 0; k < 8; ++k) offs[k] = dys[k] * stride + dxs[k];
+  auto traversable = [&](int i) { return cost[i] < Costmap::kInscribed; };
+  // Costs accumulate in double; the heap orders by f rounded to float, which only reorders
+  // near-ties. f never decreases along the search (consistent heuristic), so a radix heap works.
+  auto push = [&](int i, int x, int y, double g, double f) {
+    heap_.push(FloatBits(static_cast<float>(f)),
+               HeapItem{FloatBits(static_cast<float>(g)), i, static_cast<uint16_t>(x),
+                        static_cast<uint16_t>(y)});
+  };
+
+  heap_.clear();
+  nodes[start] = Node{0.0, -1, open};
+  push(start, start % stride, start / stride, 0.0, Octile(start % stride - gx, start / stride - gy));
+  const auto t0 = std::chrono::steady_clock::now();
+  int64_t expansions = 0;
+  while (!heap_.empty()) {
+    const HeapItem top = heap_.pop();
+    const int i = top.index;
+    Node& node = nodes[i];
+    if (node.state == closed || top.g_bits != FloatBits(static_cast<float>(node.g))) {
+      continue;  // closed already, or a stale entry superseded by a cheaper one
+    }
+    node.state = closed;
+    if (i == goal) {
+      result->expansions = expansions;
+      return true;
+    }
+    ++expansions;
+    const bool over_count = options_.max_expansions > 0 && expansions >= options_.max_expansions;
+    if (over_count || ((expansions & 4095) == 0 && options_.time_budget_s > 0.0)) {
+      const bool over_time =
+          over_count ||
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() >
+              options_.time_budget_s;
+      if (over_time) {
+        result->status = PlanStatus::kTimedOut;
+        result->expansions = expansions;
+        return false;
+      }
+    }
+    const int x = top.x, y = top.y;
+    const double gi = node.g;
+    for (int k = 0; k < 8; ++k) {
+      const int j = i + offs[k];
+      if (!traversable(j)) continue;
+      Node& next = nodes[j];
+      if (next.state == closed) continue;
+      double step = 1.0;
+      if (k >= 4) {
+        // No corner cutting: both cells beside a diagonal step must be traversable.
+        if (!traversable(i + dxs[k]) || !traversable(i + dys[k] * stride)) continue;
+        step = kSqrt2d;
+      }
+      const double g = gi + step * step_mult_[cost[j]];
+      if (next.state == open && g >= next.g) continue;
+      next = Node{g, i, open};
+      push(j, x + dxs[k], y + dys[k], g, g + Octile(x + dxs[k] - gx, y + dys[k] - gy));
+    }
+  }
+  result->expansions = expansions;
+  result->status = PlanStatus::kNoPath;
+  return false;
+}
+
+void AStarPlanner::Extract(const Costmap& costmap, int goal, PlanResult* result) const {
+  const int stride = costmap.padded_stride();
+  result->cells.clear();
+  for (int i = goal; i >= 0; i = nodes_[i].parent) {
+    result->cells.emplace_back(i % stride - 1, i / stride - 1);
+  }
+  std::reverse(result->cells.begin(), result->cells.end());
+  result->path_m.clear();
+  result->length_m = 0.0;
+  for (size_t k = 0; k < result->cells.size(); ++k) {
+    Eigen::Vector2d p;
+    costmap.CellCenter(result->cells[k].x(), result->cells[k].y(), &p.x(), &p.y());
+    if (k > 0) result->length_m += (p - result->path_m.back()).norm();
+    result->path_m.push_back(p);
+  }
+  result->cost = nodes_[goal].g;
+  result->status = PlanStatus::kSuccess;
+}
+
+}  // namespace explore::nav

@@ -1,0 +1,185 @@
+#include "explore/nav/astar_planner.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <queue>
+#include <random>
+
+namespace explore::nav {
+namespace {
+
+// Rows given top first; '#' wall, '.' free, '?' unknown.
+grid::GridMap FromRows(const std::vector<std::string>& rows) {
+  grid::GridMap m;
+  m.height = static_cast<int>(rows.size());
+  m.width = static_cast<int>(rows[0].size());
+  m.resolution_m = 1.0;
+  m.cells.resize(static_cast<size_t>(m.width) * m.height);
+  for (int r = 0; r < m.height; ++r) {
+    for (int c = 0; c < m.width; ++c) {
+      const char ch = rows[r][c];
+      m.cells[static_cast<size_t>(m.height - 1 - r) * m.width + c] =
+          ch == '#' ? 100 : ch == '?' ? -1 : 0;
+    }
+  }
+  return m;
+}
+
+// Costmap without inflation: costs are exactly 0 (free) or lethal.
+CostmapOptions Bare() {
+  CostmapOptions o;
+  o.inscribed_radius_m = 0.0;
+  o.inflation_radius_m = 0.0;
+  return o;
+}
+
+// Dijkstra with the same step costs and corner rule, as the reference.
+double Dijkstra(const Costmap& c, Eigen::Vector2i s, Eigen::Vector2i g, double cost_factor) {
+  const int w = c.width(), h = c.height();
+  std::vector<double> dist(static_cast<size_t>(w) * h, 1e18);
+  using Item = std::pair<double, int>;
+  std::priority_queue<Item, std::vector<Item>, std::greater<>> pq;
+  dist[s.y() * w + s.x()] = 0;
+  pq.emplace(0.0, s.y() * w + s.x());
+  while (!pq.empty()) {
+    auto [d, i] = pq.top();
+    pq.pop();
+    if (d > dist[i]) continue;
+    const int x = i % w, y = i / w;
+    if (x == g.x() && y == g.y()) return d;
+    for (int dy = -1; dy <= 1; ++dy) {
+      for (int dx = -1; dx <= 1; ++dx) {
+        if (!dx && !dy) continue;
+        if (!c.Traversable(x + dx, y + dy)) continue;
+        if (dx && dy && (!c.Traversable(x + dx, y) || !c.Traversable(x, y + dy))) continue;
+        const double step = (dx && dy ? std::sqrt(2.0) : 1.0) *
+                            (1.0 + cost_factor * std::min<int>(c.cost(x + dx, y + dy), 252) / 252.0);
+        const int j = (y + dy) * w + x + dx;
+        if (d + step < dist[j]) {
+          dist[j] = d + step;
+          pq.emplace(dist[j], j);
+        }
+      }
+    }
+  }
+  return -1.0;
+}
+
+TEST(AStar, ExactCostOnAHandBuiltGrid) {
+  Costmap c(Bare());
+  c.SetMap(FromRows({
+      ".....",
+      ".###.",
+      ".....",
+  }));
+  AStarPlanner planner;
+  const PlanResult r = planner.PlanCells(c, {0, 1}, {4, 1});  // around the wall
+  ASSERT_TRUE(r.ok()) << ToString(r.status);
+  // Up one, four across, down one: the diagonals past the wall's ends would cut its corners.
+  EXPECT_NEAR(r.cost, 6.0, 1e-6);
+  EXPECT_EQ(r.cells.size(), 7u);
+  EXPECT_EQ(r.cells.front(), Eigen::Vector2i(0, 1));
+  EXPECT_EQ(r.cells.back(), Eigen::Vector2i(4, 1));
+}
+
+TEST(AStar, NoCornerCutting) {
+  Costmap c(Bare());
+  c.SetMap(FromRows({
+      ".#",
+      "#.",
+  }));
+  AStarPlanner planner;
+  EXPECT_EQ(planner.PlanCells(c, {0, 1}, {1, 0}).status, PlanStatus::kNoPath);
+}
+
+TEST(AStar, TypedOutcomes) {
+  Costmap c(Bare());
+  c.SetMap(FromRows({
+      "....#...",
+      "....#.#.",
+      "....#.##",
+  }));
+  AStarOptions o;
+  o.start_escape_radius_m = 1.5;  // cells are 1 m here
+  o.goal_tolerance_m = 1.5;
+  AStarPlanner planner(o);
+  EXPECT_EQ(planner.PlanCells(c, {-1, 0}, {1, 1}).status, PlanStatus::kStartOutOfMap);
+  EXPECT_EQ(planner.PlanCells(c, {0, 0}, {9, 1}).status, PlanStatus::kGoalOutOfMap);
+  EXPECT_EQ(planner.PlanCells(c, {0, 0}, {5, 0}).status, PlanStatus::kNoPath);
+  // Start inside the wall escapes to the nearest free cell.
+  const PlanResult escaped = planner.PlanCells(c, {4, 1}, {0, 0});
+  EXPECT_TRUE(escaped.ok());
+  EXPECT_TRUE(escaped.start_moved);
+  // A goal in the wall moves to the nearest reachable cell: from the right-hand room that is
+  // (5, 1), although (3, 1) on the far side of the wall is as near.
+  const PlanResult moved = planner.PlanCells(c, {5, 0}, {4, 1});
+  ASSERT_TRUE(moved.ok()) << ToString(moved.status);
+  EXPECT_TRUE(moved.goal_moved);
+  EXPECT_EQ(moved.cells.back(), Eigen::Vector2i(5, 1));
+  // An enclosed goal with nothing reachable nearby.
+  AStarOptions tight;
+  tight.goal_tolerance_m = 0.5;
+  AStarPlanner strict(tight);
+  EXPECT_EQ(strict.PlanCells(c, {0, 0}, {7, 0}).status, PlanStatus::kGoalBlocked);
+  // Budget exhausted.
+  AStarOptions tiny;
+  tiny.max_expansions = 1;
+  c.SetMap(FromRows({std::string(200, '.'), std::string(200, '.'), std::string(200, '.'),
+                     std::string(200, '.'), std::string(200, '.'), std::string(200, '.'),
+                     std::string(200, '.'), std::string(200, '.'), std::string(200, '.'),
+                     std::string(200, '.'), std::string(200, '.'), std::string(200, '.'),
+                     std::string(200, '.'), std::string(200, '.'), std::string(200, '.'),
+                     std::string(200, '.'), std::string(200, '.'), std::string(200, '.'),
+                     std::string(200, '.'), std::string(200, '.'), std::string(200, '.'),
+                     std::string(200, '.'), std::string(200, '.'), std::string(200, '.')}));
+  AStarPlanner limited(tiny);
+  EXPECT_EQ(limited.PlanCells(c, {0, 0}, {199, 23}).status, PlanStatus::kTimedOut);
+}
+
+TEST(AStar, UnknownSpaceIsPlannedThroughWhenAllowed) {
+  const grid::GridMap m = FromRows({"..???.."});
+  CostmapOptions o = Bare();
+  o.unknown_cost = 0;
+  Costmap through(o);
+  through.SetMap(m);
+  AStarPlanner planner;
+  EXPECT_TRUE(planner.PlanCells(through, {0, 0}, {6, 0}).ok());
+  o.unknown_is_traversable = false;
+  Costmap blocked(o);
+  blocked.SetMap(m);
+  EXPECT_EQ(planner.PlanCells(blocked, {0, 0}, {6, 0}).status, PlanStatus::kNoPath);
+}
+
+TEST(AStar, CostEqualsDijkstraOnRandomGrids) {
+  std::mt19937 rng(11);
+  for (int trial = 0; trial < 30; ++trial) {
+    grid::GridMap m;
+    m.width = 40 + trial;
+    m.height = 30;
+    m.resolution_m = 0.05;
+    m.cells.resize(static_cast<size_t>(m.width) * m.height);
+    for (auto& v : m.cells) v = (rng() % 100) < 22 ? 100 : 0;
+    m.cells[0] = 0;
+    m.cells.back() = 0;
+    CostmapOptions o;
+    o.inscribed_radius_m = trial % 2 ? 0.0 : 0.04;
+    o.inflation_radius_m = trial % 3 ? 0.0 : 0.2;
+    Costmap c(o);
+    c.SetMap(m);
+    AStarPlanner planner;
+    const Eigen::Vector2i s(0, 0), g(m.width - 1, m.height - 1);
+    if (!c.Traversable(0, 0) || !c.Traversable(g.x(), g.y())) continue;
+    const PlanResult r = planner.PlanCells(c, s, g);
+    const double ref = Dijkstra(c, s, g, planner.options().cost_factor);
+    if (ref < 0) {
+      EXPECT_EQ(r.status, PlanStatus::kNoPath) << trial;
+    } else {
+      ASSERT_TRUE(r.ok()) << trial;
+      EXPECT_NEAR(r.cost, ref, 1e-3 * ref) << trial;
+    }
+  }
+}
+
+}  // namespace
+}  // namespace explore::nav

@@ -1,0 +1,199 @@
+#include "explore/nav/costmap.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace explore::nav {
+namespace {
+
+constexpr double kFar = 1e20;  // "no obstacle" squared distance: finite so sums stay exact
+
+// Felzenszwalb-Huttenlocher 1D squared distance transform of f (n values) into d, using the
+// lower envelope of parabolas; v and z are scratch of n and n + 1 entries.
+void Edt1d(const double* f, int n, double* d, int* v, double* z) {
+  auto meet = [&](int q, int p) { return ((f[q] + q * q) - (f[p] + p * p)) / (2.0 * (q - p)); };
+  int k = 0;
+  v[0] = 0;
+  z[0] = -1e30;
+  z[1] = 1e30;
+  for (int q = 1; q < n; ++q) {
+    double s = meet(q, v[k]);
+    while (s <= z[k]) s = meet(q, v[--k]);
+    ++k;
+    v[k] = q;
+    z[k] = s;
+    z[k + 1] = 1e30;
+  }
+  k = 0;
+  for (int q = 0; q < n; ++q) {
+    while (z[k + 1] < q) ++k;
+    const double dq = q - v[k];
+    d[q] = dq * dq + f[v[k]];
+  }
+}
+
+}  // namespace
+
+Costmap::Costmap(CostmapOptions options) : options_(options) {}
+
+void Costmap::WorldToCell(double x, double y, int* cx, int* cy) const {
+  *cx = static_cast<int>(std::floor((x - origin_x_m_) / resolution_m_));
+  *cy = static_cast<int>(std::floor((y - origin_y_m_) / resolution_m_));
+}
+
+void Costmap::CellCenter(int cx, int cy, double* x, double* y) const {
+  *x = origin_x_m_ + (cx + 0.5) * resolution_m_;
+  *y = origin_y_m_ + (cy + 0.5) * resolution_m_;
+}
+
+void Costmap::Resize(const grid::GridMap& map) {
+  width_ = map.width;
+  height_ = map.height;
+  resolution_m_ = map.resolution_m;
+  origin_x_m_ = map.origin_x_m;
+  origin_y_m_ = map.origin_y_m;
+  const size_t n = static_cast<size_t>(width_) * height_;
+  static_layer_.assign(n, kFree);
+  scan_layer_.assign(n, 0);
+  scan_cells_.clear();
+  distance_.assign(n, 0.0f);
+  padded_.assign(static_cast<size_t>(width_ + 2) * (height_ + 2), kLethal);
+}
+
+int64_t Costmap::SetMap(const grid::GridMap& map) {
+  const bool same_geometry = map.width == width_ && map.height == height_ &&
+                             map.resolution_m == resolution_m_ && map.origin_x_m == origin_x_m_ &&
+                             map.origin_y_m == origin_y_m_ && !static_layer_.empty();
+  if (!same_geometry) Resize(map);
+  int x0 = width_, y0 = height_, x1 = -1, y1 = -1;
+  for (int cy = 0; cy < height_; ++cy) {
+    for (int cx = 0; cx < width_; ++cx) {
+      const size_t i = static_cast<size_t>(cy) * width_ + cx;
+      const int8_t v = map.cells[i];
+      const uint8_t layer = v >= options_.occupied_threshold ? kLethal
+                            : v < 0                          ? kNoInformation
+                                                             : kFree;
+      if (same_geometry && layer == static_layer_[i]) continue;
+      static_layer_[i] = layer;
+      x0 = std::min(x0, cx);
+      y0 = std::min(y0, cy);
+      x1 = std::max(x1, cx);
+      y1 = std::max(y1, cy);
+    }
+  }
+  if (!same_geometry) return Reinflate(0, 0, width_, height_);
+  if (x1 < 0) return 0;
+  const int r = static_cast<int>(std::ceil(options_.inflation_radius_m / resolution_m_)) + 1;
+  return Reinflate(x0 - r, y0 - r, x1 + 1 + r, y1 + 1 + r);
+}
+
+int64_t Costmap::SetScanObstacles(const std::vector<Eigen::Vector2d>& points_m) {
+  if (static_layer_.empty()) return 0;
+  int x0 = width_, y0 = height_, x1 = -1, y1 = -1;
+  auto grow = [&](size_t i) {
+    const int cx = static_cast<int>(i % width_), cy = static_cast<int>(i / width_);
+    x0 = std::min(x0, cx);
+    y0 = std::min(y0, cy);
+    x1 = std::max(x1, cx);
+    y1 = std::max(y1, cy);
+  };
+  std::vector<size_t> cells;
+  cells.reserve(points_m.size());
+  for (const auto& p : points_m) {
+    int cx, cy;
+    WorldToCell(p.x(), p.y(), &cx, &cy);
+    if (InBounds(cx, cy)) cells.push_back(static_cast<size_t>(cy) * width_ + cx);
+  }
+  std::sort(cells.begin(), cells.end());
+  cells.erase(std::unique(cells.begin(), cells.end()), cells.end());
+  if (cells == scan_cells_) return 0;
+  for (size_t i : scan_cells_) {
+    scan_layer_[i] = 0;
+    grow(i);
+  }
+  for (size_t i : cells) {
+    scan_layer_[i] = 1;
+    grow(i);
+  }
+  scan_cells_ = std::move(cells);
+  if (x1 < 0) return 0;
+  const int r = static_cast<int>(std::ceil(options_.inflation_radius_m / resolution_m_)) + 1;
+  return Reinflate(x0 - r, y0 - r, x1 + 1 + r, y1 + 1 + r);
+}
+
+int64_t Costmap::Reinflate(int x0, int y0, int x1, int y1) {
+  x0 = std::max(0, x0);
+  y0 = std::max(0, y0);
+  x1 = std::min(width_, x1);
+  y1 = std::min(height_, y1);
+  if (x0 >= x1 || y0 >= y1) return 0;
+  // Obstacles that can reach the window lie within r cells of it.
+  const int r = static_cast<int>(std::ceil(options_.inflation_radius_m / resolution_m_)) + 1;
+  const int ex0 = std::max(0, x0 - r), ey0 = std::max(0, y0 - r);
+  const int ex1 = std::min(width_, x1 + r), ey1 = std::min(height_, y1 + r);
+  const int ew = ex1 - ex0, eh = ey1 - ey0;
+  std::vector<double> sq(static_cast<size_t>(ew) * eh);
+  for (int y = 0; y < eh; ++y) {
+    for (int x = 0; x < ew; ++x) {
+      sq[static_cast<size_t>(y) * ew + x] =
+          Blocking(static_cast<size_t>(y + ey0) * width_ + x + ex0) ? 0.0 : kFar;
+    }
+  }
+  const int n = std::max(ew, eh);
+  std::vector<double> f(n), d(n), z(n + 1);
+  std::vector<int> v(n);
+  for (int x = 0; x < ew; ++x) {  // columns
+    for (int y = 0; y < eh; ++y) f[y] = sq[static_cast<size_t>(y) * ew + x];
+    Edt1d(f.data(), eh, d.data(), v.data(), z.data());
+    for (int y = 0; y < eh; ++y) sq[static_cast<size_t>(y) * ew + x] = d[y];
+  }
+  for (int y = 0; y < eh; ++y) {  // rows
+    double* row = &sq[static_cast<size_t>(y) * ew];
+    std::copy(row, row + ew, f.begin());
+    Edt1d(f.data(), ew, d.data(), v.data(), z.data());
+    std::copy(d.begin(), d.begin() + ew, row);
+  }
+  const float cap = static_cast<float>(options_.inflation_radius_m + resolution_m_);
+  const double k = options_.cost_scaling_factor, inscribed = options_.inscribed_radius_m;
+  const int unknown_cost = std::clamp(options_.unknown_cost, 0, static_cast<int>(kMaxNonLethal));
+  for (int y = y0; y < y1; ++y) {
+    for (int x = x0; x < x1; ++x) {
+      const size_t i = static_cast<size_t>(y) * width_ + x;
+      const float dist = std::min(
+          cap, static_cast<float>(std::sqrt(sq[static_cast<size_t>(y - ey0) * ew + x - ex0]) *
+                                  resolution_m_));
+      distance_[i] = dist;
+      uint8_t c;
+      if (dist == 0.0f) {
+        c = kLethal;
+      } else if (dist <= inscribed) {
+        c = kInscribed;
+      } else if (dist <= options_.inflation_radius_m) {
+        c = static_cast<uint8_t>(std::lround(kMaxNonLethal * std::exp(-k * (dist - inscribed))));
+      } else {
+        c = kFree;
+      }
+      if (static_layer_[i] == kNoInformation && c < kInscribed) {
+        c = options_.unknown_is_traversable ? static_cast<uint8_t>(std::max<int>(c, unknown_cost))
+                                            : kNoInformation;
+      }
+      padded_[Index(x, y)] = c;
+    }
+  }
+  return static_cast<int64_t>(x1 - x0) * (y1 - y0);
+}
+
+std::vector<int8_t> Costmap::ToOccupancy() const {
+  std::vector<int8_t> out(static_cast<size_t>(width_) * height_);
+  for (int y = 0; y < height_; ++y) {
+    for (int x = 0; x < width_; ++x) {
+      const uint8_t c = cost(x, y);
+      out[static_cast<size_t>(y) * width_ + x] =
+          c == kNoInformation ? -1 : static_cast<int8_t>(std::lround(c * 100.0 / kLethal));
+    }
+  }
+  return out;
+}
+
+}  // namespace explore::nav

@@ -1,0 +1,249 @@
+#include "explore/nav/teb/teb_planner.hpp"
+
+#include <ceres/ceres.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+#include "explore/nav/teb/terms/acceleration_term.hpp"
+#include "explore/nav/teb/terms/kinematics_term.hpp"
+#include "explore/nav/teb/terms/path_term.hpp"
+#include "explore/nav/teb/terms/time_term.hpp"
+#include "explore/nav/teb/terms/velocity_term.hpp"
+
+namespace explore::nav::teb {
+namespace {
+
+double* Params(Pose2& p) { return &p.x; }  // x, y, yaw are contiguous doubles
+
+// Index of the path segment [i, i + 1] nearest to p.
+size_t NearestSegment(const std::vector<Eigen::Vector2d>& path, const Eigen::Vector2d& p) {
+  size_t best = 0;
+  double best_d = 1e18;
+  for (size_t i = 0; i + 1 < path.size(); ++i) {
+    const Eigen::Vector2d ab = path[i + 1] - path[i];
+    const double len2 = ab.squaredNorm();
+    const double t = len2 > 1e-12 ? std::clamp((p - path[i]).dot(ab) / len2, 0.0, 1.0) : 0.0;
+    const double d = (p - (path[i] + t * ab)).squaredNorm();
+    if (d < best_d) {
+      best_d = d;
+      best = i;
+    }
+  }
+  return best;
+}
+
+}  // namespace
+
+const char* ToString(TebStatus status) {
+  switch (status) {
+    case TebStatus::kOk: return "ok";
+    case TebStatus::kGoalReached: return "goal_reached";
+    case TebStatus::kCollisionAhead: return "collision_ahead";
+    case TebStatus::kNoPath: return "no_path";
+  }
+  return "unknown";
+}
+
+TebPlanner::TebPlanner(TebOptions options) : options_(options) {}
+
+double TebPlanner::Clearance(const Pose2& pose, const DistanceField& field) const {
+  const double offsets[2] = {options_.footprint_circle_offset_m, -options_.footprint_circle_offset_m};
+  double best = 1e18;
+  for (double off : offsets) {
+    const ObstacleTerm term(&field, off, options_.footprint_circle_radius_m, 0.0, 0.0, 0.0, 0.0, 0.0);
+    const double p[3] = {pose.x, pose.y, pose.yaw};
+    best = std::min(best, term.Clearance(p));
+  }
+  return best;
+}
+
+std::vector<Eigen::Vector2d> TebPlanner::LocalPath(const Pose2& robot,
+                                                   const std::vector<Eigen::Vector2d>& path,
+                                                   bool* reaches_goal) const {
+  std::vector<Eigen::Vector2d> local;
+  *reaches_goal = true;
+  if (path.empty()) return local;
+  const Eigen::Vector2d r(robot.x, robot.y);
+  size_t i = path.size() > 1 ? NearestSegment(path, r) + 1 : 0;
+  double travelled = 0.0;
+  Eigen::Vector2d last = r;
+  for (; i < path.size(); ++i) {
+    const double d = (path[i] - last).norm();
+    if (travelled + d > options_.horizon_m) {
+      // Cut the path at the horizon.
+      local.push_back(last + (options_.horizon_m - travelled) / d * (path[i] - last));
+      *reaches_goal = false;
+      return local;
+    }
+    travelled += d;
+    last = path[i];
+    local.push_back(path[i]);
+  }
+  return local;
+}
+
+TebResult TebPlanner::Plan(const Pose2& robot, const Twist2& velocity,
+                           const std::vector<Eigen::Vector2d>& path, const Pose2& goal,
+                           const DistanceField& field) {
+  TebResult result;
+  const double goal_dist = std::hypot(goal.x - robot.x, goal.y - robot.y);
+  if (goal_dist <= options_.xy_goal_tolerance_m &&
+      std::abs(NormalizeAngle(goal.yaw - robot.yaw)) <= options_.yaw_goal_tolerance_rad) {
+    result.status = TebStatus::kGoalReached;
+    Reset();
+    return result;
+  }
+  bool reaches_goal = true;
+  std::vector<Eigen::Vector2d> local = LocalPath(robot, path, &reaches_goal);
+  if (local.empty()) {
+    if (path.empty() && goal_dist > options_.horizon_m) {
+      result.status = TebStatus::kNoPath;
+      return result;
+    }
+    local.emplace_back(goal.x, goal.y);
+  }
+  // The local goal: the goal itself, or the horizon point heading along the path.
+  Pose2 local_goal = goal;
+  if (!reaches_goal) {
+    const Eigen::Vector2d end = local.back();
+    const Eigen::Vector2d before = local.size() > 1 ? local[local.size() - 2]
+                                                    : Eigen::Vector2d(robot.x, robot.y);
+    const double heading = std::atan2(end.y() - before.y(), end.x() - before.x());
+    local_goal = {end.x(), end.y(), options_.holonomic ? goal.yaw : heading};
+  }
+  const double speed = std::min(options_.max_speed_mps, options_.max_vel_x_mps);
+  const bool warm = band_.size() >= 2 &&
+                    std::hypot(band_.poses.back().x - local_goal.x,
+                               band_.poses.back().y - local_goal.y) < 0.5;
+  if (warm) {
+    band_.PruneAndStart(robot);
+    band_.SetGoal(local_goal, speed);
+  } else {
+    std::vector<Eigen::Vector2d> interior(local.begin(), local.end() - 1);
+    band_ = Band::FromPath(robot, interior, local_goal, options_.dt_ref_s, speed,
+                           options_.min_samples);
+  }
+  band_.Resize(options_.dt_ref_s, options_.dt_hysteresis_s, options_.min_samples,
+               options_.max_samples);
+
+  std::vector<Eigen::Vector2d> guide{{robot.x, robot.y}};
+  guide.insert(guide.end(), local.begin(), local.end());
+  Optimize(velocity, guide, reaches_goal, field, &result);
+
+  const int check = std::min<int>(options_.collision_check_poses, static_cast<int>(band_.size()));
+  for (int i = 1; i < check; ++i) {
+    if (Clearance(band_.poses[i], field) < 0.0) {
+      result.status = TebStatus::kCollisionAhead;
+      result.cmd = Twist2{};
+      return result;
+    }
+  }
+  result.status = TebStatus::kOk;
+  result.cmd = CommandFromBand();
+  return result;
+}
+
+void TebPlanner::Optimize(const Twist2& velocity, const std::vector<Eigen::Vector2d>& guide,
+                          bool ends_at_goal, const DistanceField& field, TebResult* result) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const TebOptions& o = options_;
+  ceres::Problem problem;
+  const size_t n = band_.size();
+  for (size_t i = 0; i < n; ++i) problem.AddParameterBlock(Params(band_.poses[i]), 3);
+  problem.SetParameterBlockConstant(Params(band_.poses.front()));
+  problem.SetParameterBlockConstant(Params(band_.poses.back()));
+  for (size_t i = 0; i + 1 < n; ++i) {
+    problem.AddParameterBlock(&band_.dts[i], 1);
+    problem.SetParameterLowerBound(&band_.dts[i], 0, 0.01);
+    problem.AddResidualBlock(new ceres::AutoDiffCostFunction<TimeTerm, 1, 1>(new TimeTerm(o.weight_time)),
+                             nullptr, &band_.dts[i]);
+    problem.AddResidualBlock(
+        new ceres::AutoDiffCostFunction<VelocityTerm, 4, 3, 3, 1>(new VelocityTerm(o)), nullptr,
+        Params(band_.poses[i]), Params(band_.poses[i + 1]), &band_.dts[i]);
+    if (!o.holonomic) {
+      problem.AddResidualBlock(new ceres::AutoDiffCostFunction<KinematicsTerm, 2, 3, 3>(
+                                   new KinematicsTerm(o.weight_kinematics_nh,
+                                                      o.weight_kinematics_forward)),
+                               nullptr, Params(band_.poses[i]), Params(band_.poses[i + 1]));
+    }
+  }
+  for (size_t i = 1; i + 1 < n; ++i) {
+    const Eigen::Vector2d p(band_.poses[i].x, band_.poses[i].y);
+    const size_t s = guide.size() > 1 ? NearestSegment(guide, p) : 0;
+    const Eigen::Vector2d a = guide[s], b = guide.size() > 1 ? guide[s + 1] : guide[s];
+    problem.AddResidualBlock(
+        new ceres::AutoDiffCostFunction<PathTerm, 2, 3>(new PathTerm(o.weight_path, a, b)), nullptr,
+        Params(band_.poses[i]));
+    for (double off : {o.footprint_circle_offset_m, -o.footprint_circle_offset_m}) {
+      problem.AddResidualBlock(
+          new ceres::AutoDiffCostFunction<ObstacleTerm, 2, 3>(new ObstacleTerm(
+              &field, off, o.footprint_circle_radius_m, o.min_obstacle_dist_m, o.inflation_dist_m,
+              o.weight_obstacle, o.weight_inflation, 0.0)),
+          nullptr, Params(band_.poses[i]));
+      if (o.footprint_circle_offset_m == 0.0) break;
+    }
+    problem.AddResidualBlock(
+        new ceres::AutoDiffCostFunction<AccelerationTerm, 3, 3, 3, 3, 1, 1>(new AccelerationTerm(o)),
+        nullptr, Params(band_.poses[i - 1]), Params(band_.poses[i]), Params(band_.poses[i + 1]),
+        &band_.dts[i - 1], &band_.dts[i]);
+  }
+  if (n >= 2) {
+    problem.AddResidualBlock(new ceres::AutoDiffCostFunction<AccelerationStartTerm, 3, 3, 3, 1>(
+                                 new AccelerationStartTerm(o, velocity.vx, velocity.vy, velocity.wz)),
+                             nullptr, Params(band_.poses[0]), Params(band_.poses[1]), &band_.dts[0]);
+    if (ends_at_goal) {
+      problem.AddResidualBlock(
+          new ceres::AutoDiffCostFunction<AccelerationGoalTerm, 3, 3, 3, 1>(new AccelerationGoalTerm(o)),
+          nullptr, Params(band_.poses[n - 2]), Params(band_.poses[n - 1]), &band_.dts[n - 2]);
+    }
+  }
+  ceres::Solver::Options options;
+  options.linear_solver_type = ceres::DENSE_QR;
+  options.max_num_iterations = o.max_iterations;
+  options.max_solver_time_in_seconds = o.time_budget_s;
+  // The hinge penalties make the cost piecewise: small relative steps are normal, not a sign of
+  // convergence, so only the iteration and time budgets end the solve.
+  options.function_tolerance = 1e-12;
+  options.parameter_tolerance = 1e-12;
+  options.gradient_tolerance = 1e-12;
+  options.num_threads = 1;
+  options.logging_type = ceres::SILENT;
+  options.minimizer_progress_to_stdout = false;
+  ceres::Solver::Summary summary;
+  ceres::Solve(options, &problem, &summary);
+  for (Pose2& p : band_.poses) p.yaw = NormalizeAngle(p.yaw);
+  result->iterations = static_cast<int>(summary.iterations.size());
+  result->final_cost = summary.final_cost;
+  result->solve_ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+
+Twist2 TebPlanner::CommandFromBand() const {
+  if (band_.size() < 2) return {};
+  // Look ahead until control_lookahead_s of band time: a first step that collapsed onto the
+  // robot (a flat direction of the time-optimal cost) would otherwise command standstill.
+  size_t k = 1;
+  double dt = band_.dts[0];
+  while (dt < options_.control_lookahead_s && k + 1 < band_.size()) dt += band_.dts[k++];
+  dt = std::max(dt, 1e-3);
+  const Pose2& a = band_.poses[0];
+  const Pose2& b = band_.poses[k];
+  const double c = std::cos(a.yaw), s = std::sin(a.yaw);
+  const double dx = b.x - a.x, dy = b.y - a.y;
+  Twist2 v{(c * dx + s * dy) / dt, (-s * dx + c * dy) / dt, NormalizeAngle(b.yaw - a.yaw) / dt};
+  const TebOptions& o = options_;
+  if (!o.holonomic) v.vy = 0.0;
+  v.vx = std::clamp(v.vx, -o.max_vel_x_backwards_mps, o.max_vel_x_mps);
+  v.vy = std::clamp(v.vy, -o.max_vel_y_mps, o.max_vel_y_mps);
+  v.wz = std::clamp(v.wz, -o.max_vel_theta_radps, o.max_vel_theta_radps);
+  const double speed = std::hypot(v.vx, v.vy);
+  if (speed > o.max_speed_mps) {
+    v.vx *= o.max_speed_mps / speed;
+    v.vy *= o.max_speed_mps / speed;
+  }
+  return v;
+}
+
+}  // namespace explore::nav::teb

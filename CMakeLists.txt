@@ -14,7 +14,7 @@ set(EXPLORE_VENV_DIR "${CMAKE_CURRENT_SOURCE_DIR}/.venv" CACHE PATH "Python venv
 
 find_package(catkin REQUIRED COMPONENTS
   roscpp rospy std_msgs std_srvs geometry_msgs sensor_msgs nav_msgs rosgraph_msgs
-  tf2_ros visualization_msgs message_generation)
+  tf2_ros visualization_msgs actionlib actionlib_msgs move_base_msgs message_generation)
 
 find_package(Eigen3 REQUIRED NO_MODULE)
 find_package(PkgConfig REQUIRED)
@@ -39,7 +39,8 @@ catkin_package(
   INCLUDE_DIRS include
   LIBRARIES explore_core
   CATKIN_DEPENDS message_runtime roscpp rospy std_msgs std_srvs geometry_msgs sensor_msgs
-                 nav_msgs rosgraph_msgs tf2_ros visualization_msgs)
+                 nav_msgs rosgraph_msgs tf2_ros visualization_msgs actionlib actionlib_msgs
+                 move_base_msgs)
 
 # ROS-free C++ core: every src/<subsystem>/*.cpp except the tests beside them.
 set(EXPLORE_SUBSYSTEMS grid sim nav)
@@ -62,6 +63,9 @@ include_directories(${catkin_INCLUDE_DIRS})
 add_executable(explore_sim src/nodes/sim_node.cpp)
 target_link_libraries(explore_sim explore_core ${catkin_LIBRARIES})
 add_dependencies(explore_sim ${PROJECT_NAME}_generate_messages_cpp)
+add_executable(explore_nav src/nodes/nav_node.cpp)
+target_link_libraries(explore_nav explore_core ${catkin_LIBRARIES})
+add_dependencies(explore_nav ${PROJECT_NAME}_generate_messages_cpp)
 
 # Python bindings: explore._core
 # One bindings file per subsystem (src/bindings/<subsystem>_bindings.cpp), joined in module.cpp.
@@ -75,7 +79,7 @@ set_target_properties(_core PROPERTIES LIBRARY_OUTPUT_DIRECTORY
 # hook); catkin_install_python would add devel relays that rosrun sees as duplicates.
 file(GLOB EXPLORE_SCRIPTS scripts/*)
 install(PROGRAMS ${EXPLORE_SCRIPTS} DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
-install(TARGETS explore_core explore_sim
+install(TARGETS explore_core explore_sim explore_nav
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
@@ -97,6 +101,6 @@ if(CATKIN_ENABLE_TESTING)
   find_package(rostest REQUIRED)
   file(GLOB EXPLORE_ROSTESTS CONFIGURE_DEPENDS test/*.test)
   foreach(T ${EXPLORE_ROSTESTS})
-    add_rostest(${T} DEPENDENCIES explore_sim _core)
+    add_rostest(${T} DEPENDENCIES explore_sim explore_nav _core)
   endforeach()
 endif()

@@ -15,7 +15,8 @@ PY_MINOR := $(shell /usr/bin/python3 -c 'import sys; print(sys.version_info[1])'
 APT_PACKAGES := catkin ros-base-dev python3-rospy python3-roslaunch rosbash python3-rosbag \
   librosbag-dev libroscpp-dev libtf2-ros-dev python3-tf2-ros libnav-msgs-dev python3-nav-msgs \
   libsensor-msgs-dev python3-sensor-msgs python3-geometry-msgs ros-move-base-msgs \
-  python3-actionlib libactionlib-dev python3-rostest rospack-tools ros-message-generation \
+  python3-actionlib libactionlib-dev libmove-base-msgs-dev python3-move-base-msgs \
+  libactionlib-msgs-dev python3-actionlib-msgs python3-rostest rospack-tools ros-message-generation \
   ros-message-runtime ros-std-srvs libstd-srvs-dev python3-std-srvs libstd-msgs-dev \
   python3-std-msgs libvisualization-msgs-dev python3-visualization-msgs \
   libtf2-geometry-msgs-dev python3-tf2-geometry-msgs ros-robot-state-publisher \

@@ -15,6 +15,7 @@ frames:
   odom: odom
   base: base_link
   laser: laser_link
+  map: map               # only with fake_localization
 motion:                   # physical limits of the base (the planner's limits in nav.yaml lie within)
   max_vel_x_mps: 1.0      # [m/s]
   max_vel_y_mps: 1.0      # [m/s]
@@ -27,3 +28,4 @@ odometry:                 # drift: Gaussian errors proportional to each step's e
   trans_stddev_per_m: 0.02  # translation error per metre travelled [m/m]
   rot_stddev_per_rad: 0.02  # heading error per radian turned [rad/rad]
   rot_stddev_per_m: 0.01    # heading error per metre travelled [rad/m]
+fake_localization: false  # testing without SLAM: publish the world as /map and the exact tf map->odom

@@ -10,12 +10,13 @@ import unittest
 
 import rospy
 import rostest
-from explore.msg import Bumper
-from explore.srv import LoadWorld, ResetSim
 from geometry_msgs.msg import Pose2D, Twist
 from nav_msgs.msg import Odometry
 from sensor_msgs.msg import LaserScan
 from std_msgs.msg import Header
+
+from explore.msg import Bumper
+from explore.srv import LoadWorld, ResetSim
 
 # The simple world's right wall: centre x = 0.487, 0.15 thick, so its inner face is at 0.412.
 WALL_FACE_X = 0.487 - 0.075

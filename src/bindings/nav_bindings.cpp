@@ -6,6 +6,8 @@
 
 #include "explore/nav/astar_planner.hpp"
 #include "explore/nav/costmap.hpp"
+#include "explore/nav/path_smoother.hpp"
+#include "explore/nav/teb/teb_planner.hpp"
 
 namespace py = pybind11;
 
@@ -80,6 +82,82 @@ void BindNav(py::module_& m) {
            py::call_guard<py::gil_scoped_release>())
       .def("plan_cells", &AStarPlanner::PlanCells, py::arg("costmap"), py::arg("start"),
            py::arg("goal"), py::call_guard<py::gil_scoped_release>());
+
+  py::class_<nav::PathSmootherOptions>(m, "PathSmootherOptions")
+      .def(py::init<>())
+      .def_readwrite("resample_step_m", &nav::PathSmootherOptions::resample_step_m);
+  m.def("smooth_path", &nav::SmoothPath, py::arg("costmap"), py::arg("cells"),
+        py::arg("options") = nav::PathSmootherOptions{});
+
+  using nav::teb::TebOptions;
+  py::class_<TebOptions> teb_options(m, "TebOptions");
+  teb_options.def(py::init<>());
+#define EXPLORE_TEB_FIELD(name) teb_options.def_readwrite(#name, &TebOptions::name)
+  EXPLORE_TEB_FIELD(holonomic);
+  EXPLORE_TEB_FIELD(max_vel_x_mps);
+  EXPLORE_TEB_FIELD(max_vel_x_backwards_mps);
+  EXPLORE_TEB_FIELD(max_vel_y_mps);
+  EXPLORE_TEB_FIELD(max_speed_mps);
+  EXPLORE_TEB_FIELD(max_vel_theta_radps);
+  EXPLORE_TEB_FIELD(acc_lim_x_mps2);
+  EXPLORE_TEB_FIELD(acc_lim_y_mps2);
+  EXPLORE_TEB_FIELD(acc_lim_theta_radps2);
+  EXPLORE_TEB_FIELD(dt_ref_s);
+  EXPLORE_TEB_FIELD(dt_hysteresis_s);
+  EXPLORE_TEB_FIELD(min_samples);
+  EXPLORE_TEB_FIELD(max_samples);
+  EXPLORE_TEB_FIELD(horizon_m);
+  EXPLORE_TEB_FIELD(footprint_circle_offset_m);
+  EXPLORE_TEB_FIELD(footprint_circle_radius_m);
+  EXPLORE_TEB_FIELD(min_obstacle_dist_m);
+  EXPLORE_TEB_FIELD(inflation_dist_m);
+  EXPLORE_TEB_FIELD(weight_path);
+  EXPLORE_TEB_FIELD(weight_obstacle);
+  EXPLORE_TEB_FIELD(weight_inflation);
+  EXPLORE_TEB_FIELD(weight_velocity);
+  EXPLORE_TEB_FIELD(weight_acceleration);
+  EXPLORE_TEB_FIELD(weight_time);
+  EXPLORE_TEB_FIELD(weight_kinematics_nh);
+  EXPLORE_TEB_FIELD(weight_kinematics_forward);
+  EXPLORE_TEB_FIELD(penalty_epsilon);
+  EXPLORE_TEB_FIELD(max_iterations);
+  EXPLORE_TEB_FIELD(time_budget_s);
+  EXPLORE_TEB_FIELD(collision_check_poses);
+  EXPLORE_TEB_FIELD(control_lookahead_s);
+  EXPLORE_TEB_FIELD(xy_goal_tolerance_m);
+  EXPLORE_TEB_FIELD(yaw_goal_tolerance_rad);
+#undef EXPLORE_TEB_FIELD
+
+  using nav::teb::TebPlanner;
+  using nav::teb::TebResult;
+  using nav::teb::TebStatus;
+  py::enum_<TebStatus>(m, "TebStatus")
+      .value("OK", TebStatus::kOk)
+      .value("GOAL_REACHED", TebStatus::kGoalReached)
+      .value("COLLISION_AHEAD", TebStatus::kCollisionAhead)
+      .value("NO_PATH", TebStatus::kNoPath);
+  py::class_<TebResult>(m, "TebResult")
+      .def_readonly("status", &TebResult::status)
+      .def_readonly("cmd", &TebResult::cmd)
+      .def_readonly("solve_ms", &TebResult::solve_ms)
+      .def_readonly("iterations", &TebResult::iterations)
+      .def_readonly("final_cost", &TebResult::final_cost);
+  py::class_<TebPlanner>(m, "TebPlanner")
+      .def(py::init<TebOptions>(), py::arg("options") = TebOptions{})
+      .def(
+          "plan",
+          [](TebPlanner& teb, const Costmap& costmap, const Pose2& robot, const Twist2& velocity,
+             const std::vector<Eigen::Vector2d>& path, const Pose2& goal) {
+            py::gil_scoped_release release;
+            const nav::teb::DistanceField field(costmap.distance_field().data(), costmap.width(),
+                                                costmap.height(), costmap.resolution_m(),
+                                                costmap.origin_x_m(), costmap.origin_y_m());
+            return teb.Plan(robot, velocity, path, goal, field);
+          },
+          py::arg("costmap"), py::arg("robot"), py::arg("velocity"), py::arg("path"),
+          py::arg("goal"))
+      .def("reset", &TebPlanner::Reset)
+      .def_property_readonly("band_poses", [](const TebPlanner& t) { return t.band().poses; });
 }
 
 }  // namespace explore

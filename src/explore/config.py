@@ -26,6 +26,7 @@ _NODE_ONLY_KEYS = {
     "lockstep_ack_timeout_s",
     "min_scan_subscribers",
     "frames",
+    "fake_localization",
 }
 # Keys of robot.yaml used only by the URDF.
 _URDF_ONLY_KEYS = {"wheels"}

@@ -4,6 +4,7 @@
 #include <explore/LoadWorld.h>
 #include <explore/ResetSim.h>
 #include <geometry_msgs/Twist.h>
+#include <nav_msgs/OccupancyGrid.h>
 #include <nav_msgs/Odometry.h>
 #include <ros/ros.h>
 #include <rosgraph_msgs/Clock.h>
@@ -102,6 +103,8 @@ class SimNode {
     pnh_.param<std::string>("frames/odom", odom_frame_, "odom");
     pnh_.param<std::string>("frames/base", base_frame_, "base_link");
     pnh_.param<std::string>("frames/laser", laser_frame_, "laser_link");
+    pnh_.param<std::string>("frames/map", map_frame_, "map");
+    pnh_.param("fake_localization", fake_localization_, false);
     std::string start_mode;
     pnh_.param<std::string>("start_mode", start_mode, "");
     if (!ParseStartMode(start_mode, &start_mode_)) {
@@ -119,6 +122,10 @@ class SimNode {
     odom_pub_ = nh_.advertise<nav_msgs::Odometry>("odom", 100);
     truth_pub_ = nh_.advertise<nav_msgs::Odometry>("ground_truth", 100);
     bumper_pub_ = nh_.advertise<explore::Bumper>("bumper", 100);
+    if (fake_localization_) {
+      map_pub_ = nh_.advertise<nav_msgs::OccupancyGrid>("map", 1, true);
+      PublishWorldMap();
+    }
     cmd_sub_ = nh_.subscribe("cmd_vel", 10, &SimNode::OnCmdVel, this);
     std::vector<std::string> ack_topics;
     pnh_.param("lockstep_ack_topics", ack_topics, ack_topics);
@@ -186,9 +193,36 @@ class SimNode {
     clock_pub_.publish(c);
   }
 
+  // Testing without SLAM: the world map as /map and the exact map->odom correction.
+  void PublishWorldMap() {
+    const grid::GridMap& m = sim_->world().map;
+    nav_msgs::OccupancyGrid grid;
+    grid.header.stamp = ros::Time(sim_->time_s());
+    grid.header.frame_id = map_frame_;
+    grid.info.resolution = static_cast<float>(m.resolution_m);
+    grid.info.width = m.width;
+    grid.info.height = m.height;
+    grid.info.origin.position.x = m.origin_x_m;
+    grid.info.origin.position.y = m.origin_y_m;
+    grid.info.origin.orientation.w = 1.0;
+    grid.data = m.cells;
+    map_pub_.publish(grid);
+  }
+
   void PublishOdometry(const ros::Time& stamp) {
     const Pose2& p = sim_->odom_pose();
     const Twist2& v = sim_->velocity();
+    if (fake_localization_) {
+      const Pose2 correction = Compose(sim_->ground_truth(), Between(p, Pose2{}));
+      geometry_msgs::TransformStamped m;
+      m.header.stamp = stamp;
+      m.header.frame_id = map_frame_;
+      m.child_frame_id = odom_frame_;
+      m.transform.translation.x = correction.x;
+      m.transform.translation.y = correction.y;
+      m.transform.rotation = YawToQuaternion(correction.yaw);
+      tf_.sendTransform(m);
+    }
     geometry_msgs::TransformStamped tf;
     tf.header.stamp = stamp;
     tf.header.frame_id = odom_frame_;
@@ -308,6 +342,7 @@ class SimNode {
       std::lock_guard<std::mutex> lock(sim_mutex_);
       sim_->LoadWorld(std::move(world));
       ++reset_epoch_;
+      if (fake_localization_) PublishWorldMap();
       res.success = true;
       res.message = "loaded " + sim_->world().yaml_path;
     } catch (const std::exception& e) {
@@ -321,7 +356,7 @@ class SimNode {
   ros::NodeHandle pnh_;
   std::unique_ptr<sim::Simulator> sim_;
   std::mutex sim_mutex_;
-  ros::Publisher clock_pub_, scan_pub_, odom_pub_, truth_pub_, bumper_pub_;
+  ros::Publisher clock_pub_, scan_pub_, odom_pub_, truth_pub_, bumper_pub_, map_pub_;
   ros::Subscriber cmd_sub_;
   std::vector<ros::Subscriber> ack_subs_;
   ros::ServiceServer reset_srv_, load_srv_;
@@ -336,7 +371,8 @@ class SimNode {
   int odom_every_ = 2;
   int64_t reset_epoch_ = 0, seen_epoch_ = 0;
   sim::StartMode start_mode_ = sim::StartMode::kWorldDefault;
-  std::string world_frame_, odom_frame_, base_frame_, laser_frame_;
+  std::string world_frame_, odom_frame_, base_frame_, laser_frame_, map_frame_;
+  bool fake_localization_ = false;
 };
 
 }  // namespace

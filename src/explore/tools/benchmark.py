@@ -1,12 +1,16 @@
 """Component speed side by side with reference libraries, measured in the same run.
 
-    benchmark [--only lidar,sim] [--json out.json] [--quick]
+    benchmark [--only lidar,sim,astar,teb] [--json out.json] [--quick]
 
 Each benchmark prints human-readable lines and adds one entry to the JSON document:
   lidar: our exact ray caster against pybullet's rayTestBatch on the same rays (one thread),
          with the error of each against an exact float64 reference.
   sim:   the simulator's real-time factor in-process (core_rtf) and through ROS in lockstep
          (ros_rtf), 720-beam lidar at 8 Hz, the robot driving.
+  astar: our exact A* (sqrt 2 diagonals, no corner cutting) against pyastar2d (diagonal step 1,
+         corner cutting) corner to corner on a 1000 x 1000 grid with 20% random obstacles and a
+         400 x 400 maze; cost checked against a Dijkstra reference with our step rules.
+  teb:   milliseconds per TEB control cycle (3 m horizon) while driving among obstacles.
 Ratios, not absolute times, are the figures to compare across machines.
 """
 
@@ -23,6 +27,7 @@ import sys
 import tempfile
 import time
 from collections.abc import Callable
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -33,7 +38,7 @@ from explore import _core, config
 Result = dict[str, Any]
 
 
-def _best_of(fn: Callable[[], None], repeats: int) -> float:
+def _best_of(fn: Callable[[], object], repeats: int) -> float:
     """Minimum wall time in seconds of fn over repeats (the least disturbed run)."""
     best = math.inf
     for _ in range(repeats):
@@ -272,7 +277,173 @@ def bench_sim(quick: bool) -> Result:
     return {"core_rtf": rtf, "ros_rtf": rtf_ros, "world": world}
 
 
-BENCHMARKS: dict[str, Callable[[bool], Result]] = {"lidar": bench_lidar, "sim": bench_sim}
+def random_obstacle_grid(n: int, fraction: float, seed: int) -> np.ndarray:
+    """Boolean [n, n] obstacle grid with the corners free."""
+    grid = np.random.default_rng(seed).random((n, n)) < fraction
+    grid[0, 0] = grid[-1, -1] = False
+    return grid
+
+
+def maze_grid(n: int, seed: int) -> np.ndarray:
+    """Boolean [n, n] obstacle grid of a perfect maze (1-cell corridors, depth-first carved)."""
+    rng = np.random.default_rng(seed)
+    m = (n - 1) // 2
+    wall = np.ones((n, n), dtype=bool)
+    seen = np.zeros((m, m), dtype=bool)
+    stack = [(0, 0)]
+    seen[0, 0] = True
+    wall[1, 1] = False
+    while stack:
+        r, c = stack[-1]
+        options = [
+            (r + dr, c + dc)
+            for dr, dc in ((1, 0), (-1, 0), (0, 1), (0, -1))
+            if 0 <= r + dr < m and 0 <= c + dc < m and not seen[r + dr, c + dc]
+        ]
+        if not options:
+            stack.pop()
+            continue
+        r2, c2 = options[rng.integers(len(options))]
+        seen[r2, c2] = True
+        wall[2 * r + 1 + (r2 - r), 2 * c + 1 + (c2 - c)] = False
+        wall[2 * r2 + 1, 2 * c2 + 1] = False
+        stack.append((r2, c2))
+    return wall
+
+
+def dijkstra_cost(obstacles: np.ndarray, start: tuple[int, int], goal: tuple[int, int]) -> float:
+    """Exact shortest 8-connected cost (sqrt 2 diagonals, no corner cutting) by scipy's Dijkstra;
+    start and goal as (row, col)."""
+    import scipy.sparse as sp
+    from scipy.sparse.csgraph import dijkstra
+
+    h, w = obstacles.shape
+    free = ~obstacles
+    idx = np.arange(h * w).reshape(h, w)
+    rows, cols, weights = [], [], []
+    for dr, dc in ((0, 1), (0, -1), (1, 0), (-1, 0), (1, 1), (1, -1), (-1, 1), (-1, -1)):
+        r0, r1, c0, c1 = max(0, -dr), h - max(0, dr), max(0, -dc), w - max(0, dc)
+        ok = free[r0:r1, c0:c1] & free[r0 + dr : r1 + dr, c0 + dc : c1 + dc]
+        if dr and dc:  # both cells beside a diagonal step must be free
+            ok &= free[r0 + dr : r1 + dr, c0:c1] & free[r0:r1, c0 + dc : c1 + dc]
+        rows.append(idx[r0:r1, c0:c1][ok])
+        cols.append(idx[r0 + dr : r1 + dr, c0 + dc : c1 + dc][ok])
+        weights.append(np.full(int(ok.sum()), math.sqrt(2.0) if dr and dc else 1.0))
+    graph = sp.csr_matrix(
+        (np.concatenate(weights), (np.concatenate(rows), np.concatenate(cols))), shape=(h * w,) * 2
+    )
+    return float(dijkstra(graph, indices=idx[start], min_only=True)[idx[goal]])
+
+
+def bench_astar(quick: bool) -> Result:
+    """Our A* against pyastar2d on the same grids, corner to corner."""
+    import pyastar2d
+
+    cases = [
+        ("random_1000", random_obstacle_grid(1000, 0.2, seed=0), (0, 0), (999, 999)),
+        ("maze_400", maze_grid(400, seed=0), (1, 1), (397, 397)),
+    ]
+    repeats = 2 if quick else 7
+    res: Result = {}
+    for name, obstacles, start, goal in cases:
+        options = _core.CostmapOptions()
+        options.inscribed_radius_m = 0.0  # the grids are the configuration space already
+        options.inflation_radius_m = 0.0
+        costmap = _core.Costmap(options)
+        costmap.set_map(_core.GridMap(np.where(obstacles, 100, 0).astype(np.int8), 1.0))
+        astar_options = _core.AStarOptions()
+        astar_options.time_budget_s = 0.0
+        planner = _core.AStarPlanner(astar_options)
+        s_xy, g_xy = np.array([start[1], start[0]]), np.array([goal[1], goal[0]])
+        ours = partial(planner.plan_cells, costmap, s_xy, g_xy)
+        t_ours = _best_of(ours, repeats)
+        weights = np.where(obstacles, np.inf, 1.0).astype(np.float32)
+        theirs = partial(pyastar2d.astar_path, weights, start, goal, allow_diagonal=True)
+        t_ref = _best_of(theirs, repeats)
+        reference = dijkstra_cost(obstacles, start, goal)
+        plan = ours()
+        res[name] = {
+            "ms": t_ours * 1e3,
+            "pyastar2d_ms": t_ref * 1e3,
+            "speedup": t_ref / t_ours,
+            "cost": round(plan.cost, 4),
+            "reference_cost": round(reference, 4),
+            "expansions": plan.expansions,
+        }
+        print(
+            f"astar {name}: {t_ours * 1e3:.2f} ms, pyastar2d {t_ref * 1e3:.2f} ms: speedup"
+            f" {t_ref / t_ours:.2f}x; cost {plan.cost:.4f} vs reference {reference:.4f}"
+            f" ({plan.expansions} expansions)"
+        )
+    return res
+
+
+def bench_teb(quick: bool) -> Result:
+    """TEB control cycles while driving to random goals in a 12 x 12 m room with 25 boxes."""
+    rng = np.random.default_rng(4)
+    res_m, n = 0.05, 240
+    cells = np.zeros((n, n), dtype=np.int8)
+    cells[:2, :] = cells[-2:, :] = cells[:, :2] = cells[:, -2:] = 100
+    for _ in range(25):
+        x, y = rng.integers(20, n - 30, size=2)
+        w, h = rng.integers(6, 16, size=2)
+        cells[y : y + h, x : x + w] = 100
+    costmap = _core.Costmap(_core.CostmapOptions())
+    costmap.set_map(_core.GridMap(cells, res_m))
+    astar = _core.AStarPlanner()
+    teb = _core.TebPlanner(_core.TebOptions())
+    free = np.argwhere(costmap.costs == 0)
+    cycle_ms: list[float] = []
+    reached = collisions = 0
+    goals = 4 if quick else 20
+    robot = _core.Pose2(*(free[rng.integers(len(free))][::-1] * res_m + res_m / 2), 0.0)
+    for _ in range(goals):
+        gy, gx = free[rng.integers(len(free))]
+        goal = _core.Pose2(gx * res_m + res_m / 2, gy * res_m + res_m / 2, rng.uniform(-3, 3))
+        plan = astar.plan(costmap, np.array([robot.x, robot.y]), np.array([goal.x, goal.y]))
+        if not plan.ok():
+            continue
+        path = _core.smooth_path(costmap, plan.cells)
+        teb.reset()
+        velocity = _core.Twist2()
+        for _ in range(600):  # 60 s at 10 Hz
+            t0 = time.perf_counter()
+            out = teb.plan(costmap, robot, velocity, path, goal)
+            cycle_ms.append((time.perf_counter() - t0) * 1e3)
+            if out.status == _core.TebStatus.GOAL_REACHED:
+                reached += 1
+                break
+            if out.status == _core.TebStatus.COLLISION_AHEAD:
+                collisions += 1
+            c, s = math.cos(robot.yaw), math.sin(robot.yaw)
+            dt = 0.1
+            robot = _core.Pose2(
+                robot.x + (c * out.cmd.vx - s * out.cmd.vy) * dt,
+                robot.y + (s * out.cmd.vx + c * out.cmd.vy) * dt,
+                robot.yaw + out.cmd.wz * dt,
+            )
+            velocity = out.cmd
+    res = {
+        "p50_ms": float(np.percentile(cycle_ms, 50)),
+        "p99_ms": float(np.percentile(cycle_ms, 99)),
+        "cycles": len(cycle_ms),
+        "goals": goals,
+        "goals_reached": reached,
+        "collision_stops": collisions,
+    }
+    print(
+        f"teb: {res['p50_ms']:.2f} ms p50, {res['p99_ms']:.2f} ms p99 per control cycle over"
+        f" {len(cycle_ms)} cycles; {reached}/{goals} goals reached"
+    )
+    return res
+
+
+BENCHMARKS: dict[str, Callable[[bool], Result]] = {
+    "lidar": bench_lidar,
+    "sim": bench_sim,
+    "astar": bench_astar,
+    "teb": bench_teb,
+}
 
 
 def _finite(value: Any) -> Any:

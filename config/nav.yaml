@@ -1,0 +1,64 @@
+# explore_nav parameters (private namespace of the node). SI units; ranges in brackets.
+# The footprint comes from config/robot.yaml (/robot): the costmap's inscribed radius is half the
+# hull width, and TEB covers the hull with two circles of that radius.
+controller_frequency_hz: 10.0  # control cycles per second of ROS time (thesis: 10) (0, inf)
+control_on_scan: false     # lockstep: one control cycle per /scan instead of the timer, acked on ~scan_ack
+replan_period_s: 1.0       # global replanning period while a goal is active [s] (0, inf)
+stuck_timeout_s: 15.0      # abort "stuck" when the distance to the goal shrank by less than
+stuck_min_progress_m: 0.1  #   this within stuck_timeout_s [s], [m]
+goal_timeout_s: 120.0      # abort "timed_out" after this long on one goal, ROS time; 0 = never [s]
+collision_abort_s: 3.0     # abort "collision" after the local plan is blocked this long [s]
+abort_on_bumper: true      # abort "collision" when /bumper reports contact
+costmap_publish_period_s: 1.0  # ~costmap publishing period [s]
+use_scan_obstacles: true   # mark the live scan's endpoints as obstacles (dynamic obstacles)
+frames:
+  map: map
+  base: base_link
+costmap:
+  inflation_radius_m: 0.5        # decaying cost out to this distance (thesis inflation_dist 0.5) [m]
+  cost_scaling_factor: 10.0      # decay rate of the inflation cost [1/m]
+  occupied_threshold: 65         # /map values >= this are obstacles [0, 100]
+  # The thesis plans through unknown space: its goals lie at or beyond the frontier, so a planner
+  # that refuses unknown cells could reach none of them. A small cost still prefers known free space.
+  unknown_is_traversable: true
+  unknown_cost: 20               # cost of an unknown cell [0, 252]
+astar:
+  cost_factor: 3.0               # step cost = length * (1 + cost_factor * cell_cost / 252)
+  start_escape_radius_m: 0.5     # a start in collision escapes to a free cell this close [m]
+  goal_tolerance_m: 0.5          # a goal in collision or unknown moves to a reachable cell this close [m]
+  max_expansions: 0              # 0 = unlimited
+  time_budget_s: 0.5             # wall-clock budget per plan [s]
+smoother:
+  resample_step_m: 0.1           # spacing of the smoothed global path [m]
+teb:                             # thesis values where the thesis gives them (section 3.4)
+  holonomic: true                # mecanum base; false = differential drive
+  max_vel_x_mps: 1.0
+  max_vel_x_backwards_mps: 1.0
+  max_vel_y_mps: 1.0
+  max_speed_mps: 1.0             # cap on the combined speed: no faster diagonally
+  max_vel_theta_radps: 3.1
+  acc_lim_x_mps2: 0.8
+  acc_lim_y_mps2: 0.7
+  acc_lim_theta_radps2: 1.3
+  dt_ref_s: 0.3
+  dt_hysteresis_s: 0.1
+  min_samples: 3
+  max_samples: 60
+  horizon_m: 3.0                 # band length along the global path [m]
+  min_obstacle_dist_m: 0.2       # footprint-to-obstacle distance kept [m]
+  inflation_dist_m: 0.5          # soft extra clearance [m]
+  weight_path: 2.0
+  weight_obstacle: 100.0
+  weight_inflation: 0.5
+  weight_velocity: 50.0
+  weight_acceleration: 5.0
+  weight_time: 1.0
+  weight_kinematics_nh: 1000.0   # differential drive only
+  weight_kinematics_forward: 5.0 # differential drive only
+  penalty_epsilon: 0.05          # margin inside velocity/acceleration bounds
+  max_iterations: 8              # Ceres iterations per cycle
+  time_budget_s: 0.008           # solver wall time per cycle [s]
+  collision_check_poses: 5       # band poses checked before a command is sent
+  control_lookahead_s: 0.2       # the command follows the band over this much time [s]
+  xy_goal_tolerance_m: 0.2       # thesis xy_goal_tolerance [m]
+  yaw_goal_tolerance_rad: 0.2    # [rad]

@@ -1,0 +1,26 @@
+<launch>
+  <!-- Simulator and navigation without SLAM: the simulator publishes the world as /map and the
+       exact map->odom (fake_localization). Lockstep by default: the simulator waits for the
+       navigation's control cycle on every scan. Used by nav_eval and the navigation rostest. -->
+  <arg name="world" default="simple"/>
+  <arg name="world_yaml" default="$(find explore)/worlds/$(arg world).yaml"/>
+  <arg name="real_time_factor" default="0.0"/>
+  <arg name="seed" default="0"/>
+  <arg name="rviz" default="false"/>
+  <param name="/use_sim_time" value="true"/>
+  <include file="$(find explore)/launch/robot.launch"/>
+  <node pkg="explore" type="explore_sim" name="explore_sim" output="screen" required="true">
+    <rosparam command="load" file="$(find explore)/config/sim.yaml"/>
+    <param name="world" value="$(arg world_yaml)"/>
+    <param name="real_time_factor" value="$(arg real_time_factor)"/>
+    <param name="seed" value="$(arg seed)"/>
+    <param name="fake_localization" value="true"/>
+    <rosparam param="lockstep_ack_topics">[/explore_nav/scan_ack]</rosparam>
+    <param name="min_scan_subscribers" value="1"/>
+  </node>
+  <include file="$(find explore)/launch/nav.launch">
+    <arg name="control_on_scan" value="$(eval real_time_factor == 0)"/>
+  </include>
+  <node if="$(arg rviz)" pkg="rviz" type="rviz" name="rviz"
+        args="-d $(find explore)/config/explore.rviz -f map"/>
+</launch>

@@ -29,7 +29,7 @@ find_package(pybind11 2.12 CONFIG REQUIRED)
 
 catkin_python_setup()
 
-add_message_files(FILES Bumper.msg)
+add_message_files(FILES Bumper.msg Odometer.msg)
 add_service_files(FILES ResetSim.srv LoadWorld.srv)
 generate_messages(DEPENDENCIES std_msgs geometry_msgs)
 

@@ -45,6 +45,7 @@ teb:                             # thesis values where the thesis gives them (se
   min_samples: 3
   max_samples: 60
   horizon_m: 3.0                 # band length along the global path [m]
+  progress_window_m: 0.6         # each band pose follows the path near its share of progress [m]
   min_obstacle_dist_m: 0.2       # footprint-to-obstacle distance kept [m]
   inflation_dist_m: 0.5          # soft extra clearance [m]
   weight_path: 2.0
@@ -62,3 +63,4 @@ teb:                             # thesis values where the thesis gives them (se
   control_lookahead_s: 0.2       # the command follows the band over this much time [s]
   xy_goal_tolerance_m: 0.2       # thesis xy_goal_tolerance [m]
   yaw_goal_tolerance_rad: 0.2    # [rad]
+  goal_max_speed_mps: 0.15       # arrived only when slower than this: no overshoot by braking [m/s]

@@ -224,6 +224,8 @@ PYBIND11_MODULE(_core, m) {
       .def_property_readonly("velocity", &sim::Simulator::velocity)
       .def_property_readonly("bumper", &sim::Simulator::bumper)
       .def_property_readonly("collision_count", &sim::Simulator::collision_count)
+      .def_property_readonly("distance_travelled_m", &sim::Simulator::distance_travelled_m)
+      .def_property_readonly("rotation_travelled_rad", &sim::Simulator::rotation_travelled_rad)
       .def_property_readonly("world", &sim::Simulator::world)
       .def_property_readonly("scan_stamp_s",
                              [](const sim::Simulator& s) { return s.last_scan().stamp_s; })

@@ -107,6 +107,7 @@ void BindNav(py::module_& m) {
   EXPLORE_TEB_FIELD(min_samples);
   EXPLORE_TEB_FIELD(max_samples);
   EXPLORE_TEB_FIELD(horizon_m);
+  EXPLORE_TEB_FIELD(progress_window_m);
   EXPLORE_TEB_FIELD(footprint_circle_offset_m);
   EXPLORE_TEB_FIELD(footprint_circle_radius_m);
   EXPLORE_TEB_FIELD(min_obstacle_dist_m);
@@ -126,6 +127,7 @@ void BindNav(py::module_& m) {
   EXPLORE_TEB_FIELD(control_lookahead_s);
   EXPLORE_TEB_FIELD(xy_goal_tolerance_m);
   EXPLORE_TEB_FIELD(yaw_goal_tolerance_rad);
+  EXPLORE_TEB_FIELD(goal_max_speed_mps);
 #undef EXPLORE_TEB_FIELD
 
   using nav::teb::TebPlanner;

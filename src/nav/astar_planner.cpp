@@ -120,25 +120,33 @@ PlanResult AStarPlanner::PlanCells(const Costmap& costmap, Eigen::Vector2i start
   return result;
 }
 
+namespace {
+constexpr int kDx[8] = {1, -1, 0, 0, 1, -1, 1, -1};
+constexpr int kDy[8] = {0, 0, 1, -1, 1, 1, -1, -1};
+}  // namespace
+
 bool AStarPlanner::Search(const Costmap& costmap, int start, int goal, PlanResult* result) {
   const int stride = costmap.padded_stride();
   const size_t n = static_cast<size_t>(stride) * (costmap.height() + 2);
-  if (nodes_.size() != n) {
-    nodes_.assign(n, Node{0.0, -1, 0});
-    generation_ = 0;
+  if (state_.size() != n) {
+    state_.assign(n, 0);
+    g_.assign(n, 0.0);
+    parent_.assign(n, 8);
+    closed_stamp_ = 1;
   }
-  if (++generation_ >= 0x7fffffffu) {  // stamps would overflow: clear once
-    for (Node& node : nodes_) node.state = 0;
-    generation_ = 1;
+  closed_stamp_ += 2;
+  if (closed_stamp_ < 3) {  // wrapped around: clear the stamps once
+    std::fill(state_.begin(), state_.end(), 0);
+    closed_stamp_ = 3;
   }
-  const uint32_t open = 2 * generation_, closed = open + 1;
+  const uint16_t closed = closed_stamp_, open = closed_stamp_ - 1;
   const uint8_t* cost = costmap.padded_costs();
-  Node* nodes = nodes_.data();
+  uint16_t* state = state_.data();
+  double* gs = g_.data();
+  uint8_t* parent = parent_.data();
   const int gx = goal % stride, gy = goal / stride;
-  const int dxs[8] = {1, -1, 0, 0, 1, -1, 1, -1};
-  const int dys[8] = {0, 0, 1, -1, 1, 1, -1, -1};
   int offs[8];
-  for (int k = 0; k < 8; ++k) offs[k] = dys[k] * stride + dxs[k];
+  for (int k = 0; k < 8; ++k) offs[k] = kDy[k] * stride + kDx[k];
   auto traversable = [&](int i) { return cost[i] < Costmap::kInscribed; };
   // Costs accumulate in double; the heap orders by f rounded to float, which only reorders
   // near-ties. f never decreases along the search (consistent heuristic), so a radix heap works.
@@ -149,18 +157,19 @@ bool AStarPlanner::Search(const Costmap& costmap, int start, int goal, PlanResul
   };
 
   heap_.clear();
-  nodes[start] = Node{0.0, -1, open};
+  gs[start] = 0.0;
+  parent[start] = 8;
+  state[start] = open;
   push(start, start % stride, start / stride, 0.0, Octile(start % stride - gx, start / stride - gy));
   const auto t0 = std::chrono::steady_clock::now();
   int64_t expansions = 0;
   while (!heap_.empty()) {
     const HeapItem top = heap_.pop();
     const int i = top.index;
-    Node& node = nodes[i];
-    if (node.state == closed || top.g_bits != FloatBits(static_cast<float>(node.g))) {
+    if (state[i] == closed || top.g_bits != FloatBits(static_cast<float>(gs[i]))) {
       continue;  // closed already, or a stale entry superseded by a cheaper one
     }
-    node.state = closed;
+    state[i] = closed;
     if (i == goal) {
       result->expansions = expansions;
       return true;
@@ -179,22 +188,22 @@ bool AStarPlanner::Search(const Costmap& costmap, int start, int goal, PlanResul
       }
     }
     const int x = top.x, y = top.y;
-    const double gi = node.g;
+    const double gi = gs[i];
     for (int k = 0; k < 8; ++k) {
       const int j = i + offs[k];
-      if (!traversable(j)) continue;
-      Node& next = nodes[j];
-      if (next.state == closed) continue;
+      if (!traversable(j) || state[j] == closed) continue;
       double step = 1.0;
       if (k >= 4) {
         // No corner cutting: both cells beside a diagonal step must be traversable.
-        if (!traversable(i + dxs[k]) || !traversable(i + dys[k] * stride)) continue;
+        if (!traversable(i + kDx[k]) || !traversable(i + kDy[k] * stride)) continue;
         step = kSqrt2d;
       }
       const double g = gi + step * step_mult_[cost[j]];
-      if (next.state == open && g >= next.g) continue;
-      next = Node{g, i, open};
-      push(j, x + dxs[k], y + dys[k], g, g + Octile(x + dxs[k] - gx, y + dys[k] - gy));
+      if (state[j] == open && g >= gs[j]) continue;
+      gs[j] = g;
+      parent[j] = static_cast<uint8_t>(k);
+      state[j] = open;
+      push(j, x + kDx[k], y + kDy[k], g, g + Octile(x + kDx[k] - gx, y + kDy[k] - gy));
     }
   }
   result->expansions = expansions;
@@ -205,8 +214,9 @@ bool AStarPlanner::Search(const Costmap& costmap, int start, int goal, PlanResul
 void AStarPlanner::Extract(const Costmap& costmap, int goal, PlanResult* result) const {
   const int stride = costmap.padded_stride();
   result->cells.clear();
-  for (int i = goal; i >= 0; i = nodes_[i].parent) {
+  for (int i = goal;; i -= kDy[parent_[i]] * stride + kDx[parent_[i]]) {
     result->cells.emplace_back(i % stride - 1, i / stride - 1);
+    if (parent_[i] == 8) break;
   }
   std::reverse(result->cells.begin(), result->cells.end());
   result->path_m.clear();
@@ -217,7 +227,7 @@ void AStarPlanner::Extract(const Costmap& costmap, int goal, PlanResult* result)
     if (k > 0) result->length_m += (p - result->path_m.back()).norm();
     result->path_m.push_back(p);
   }
-  result->cost = nodes_[goal].g;
+  result->cost = g_[goal];
   result->status = PlanStatus::kSuccess;
 }
 

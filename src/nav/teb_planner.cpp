@@ -17,11 +17,12 @@ namespace {
 
 double* Params(Pose2& p) { return &p.x; }  // x, y, yaw are contiguous doubles
 
-// Index of the path segment [i, i + 1] nearest to p.
-size_t NearestSegment(const std::vector<Eigen::Vector2d>& path, const Eigen::Vector2d& p) {
-  size_t best = 0;
+// Index of the path segment [i, i + 1] nearest to p, among segments first..last.
+size_t NearestSegment(const std::vector<Eigen::Vector2d>& path, const Eigen::Vector2d& p,
+                      size_t first = 0, size_t last = static_cast<size_t>(-1)) {
+  size_t best = first;
   double best_d = 1e18;
-  for (size_t i = 0; i + 1 < path.size(); ++i) {
+  for (size_t i = first; i + 1 < path.size() && i <= last; ++i) {
     const Eigen::Vector2d ab = path[i + 1] - path[i];
     const double len2 = ab.squaredNorm();
     const double t = len2 > 1e-12 ? std::clamp((p - path[i]).dot(ab) / len2, 0.0, 1.0) : 0.0;
@@ -89,8 +90,11 @@ TebResult TebPlanner::Plan(const Pose2& robot, const Twist2& velocity,
                            const DistanceField& field) {
   TebResult result;
   const double goal_dist = std::hypot(goal.x - robot.x, goal.y - robot.y);
+  // Arrived means within tolerance and slow enough to stop there: a robot passing the goal at
+  // speed would overshoot by its braking distance.
   if (goal_dist <= options_.xy_goal_tolerance_m &&
-      std::abs(NormalizeAngle(goal.yaw - robot.yaw)) <= options_.yaw_goal_tolerance_rad) {
+      std::abs(NormalizeAngle(goal.yaw - robot.yaw)) <= options_.yaw_goal_tolerance_rad &&
+      std::hypot(velocity.vx, velocity.vy) <= options_.goal_max_speed_mps) {
     result.status = TebStatus::kGoalReached;
     Reset();
     return result;
@@ -169,9 +173,27 @@ void TebPlanner::Optimize(const Twist2& velocity, const std::vector<Eigen::Vecto
                                nullptr, Params(band_.poses[i]), Params(band_.poses[i + 1]));
     }
   }
+  // Each pose follows the path near its own share of the progress: pose i, at fraction f of
+  // the band's length, looks for its nearest segment only within +-progress_window_m of
+  // f * path length. Around a U-turn the globally nearest segment can lie across the wall,
+  // and pulling a pose there traps the band on the wrong side.
+  std::vector<double> guide_s(guide.size(), 0.0);
+  for (size_t k = 1; k < guide.size(); ++k) guide_s[k] = guide_s[k - 1] + (guide[k] - guide[k - 1]).norm();
+  std::vector<double> band_s(n, 0.0);
+  for (size_t k = 1; k < n; ++k) {
+    band_s[k] = band_s[k - 1] + std::hypot(band_.poses[k].x - band_.poses[k - 1].x,
+                                           band_.poses[k].y - band_.poses[k - 1].y);
+  }
   for (size_t i = 1; i + 1 < n; ++i) {
     const Eigen::Vector2d p(band_.poses[i].x, band_.poses[i].y);
-    const size_t s = guide.size() > 1 ? NearestSegment(guide, p) : 0;
+    size_t s = 0;
+    if (guide.size() > 1) {
+      const double target = band_s.back() > 1e-9 ? band_s[i] / band_s.back() * guide_s.back() : 0.0;
+      size_t first = 0, last = guide.size() - 2;
+      while (first < last && guide_s[first + 1] < target - o.progress_window_m) ++first;
+      while (last > first && guide_s[last] > target + o.progress_window_m) --last;
+      s = NearestSegment(guide, p, first, last);
+    }
     const Eigen::Vector2d a = guide[s], b = guide.size() > 1 ? guide[s + 1] : guide[s];
     problem.AddResidualBlock(
         new ceres::AutoDiffCostFunction<PathTerm, 2, 3>(new PathTerm(o.weight_path, a, b)), nullptr,

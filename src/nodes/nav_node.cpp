@@ -86,6 +86,7 @@ nav::teb::TebOptions ReadTebOptions(const ros::NodeHandle& pnh, const sim::Footp
   EXPLORE_PARAM(pnh, "teb/", o, min_samples);
   EXPLORE_PARAM(pnh, "teb/", o, max_samples);
   EXPLORE_PARAM(pnh, "teb/", o, horizon_m);
+  EXPLORE_PARAM(pnh, "teb/", o, progress_window_m);
   EXPLORE_PARAM(pnh, "teb/", o, min_obstacle_dist_m);
   EXPLORE_PARAM(pnh, "teb/", o, inflation_dist_m);
   EXPLORE_PARAM(pnh, "teb/", o, weight_path);
@@ -103,6 +104,7 @@ nav::teb::TebOptions ReadTebOptions(const ros::NodeHandle& pnh, const sim::Footp
   EXPLORE_PARAM(pnh, "teb/", o, control_lookahead_s);
   EXPLORE_PARAM(pnh, "teb/", o, xy_goal_tolerance_m);
   EXPLORE_PARAM(pnh, "teb/", o, yaw_goal_tolerance_rad);
+  EXPLORE_PARAM(pnh, "teb/", o, goal_max_speed_mps);
   return o;
 }
 
@@ -167,7 +169,8 @@ class NavNode {
     ros::Time start;
     ros::Time last_plan;
     ros::Time progress_time;
-    double best_distance = 1e18;
+    double best_distance = 1e18;  // least remaining path length so far, metres
+    bool band_reset = false;      // recovery already tried since the last progress
     std::optional<ros::Time> blocked_since;
     std::vector<Eigen::Vector2d> path;
   };
@@ -284,6 +287,25 @@ class NavNode {
     }
   }
 
+  /// Length in metres of the current global path from the point nearest to the robot.
+  double RemainingPathLength(const Pose2& robot) const {
+    const auto& path = goal_->path;
+    if (path.size() < 2) return std::hypot(goal_->pose.x - robot.x, goal_->pose.y - robot.y);
+    const Eigen::Vector2d r(robot.x, robot.y);
+    size_t nearest = 0;
+    double best = 1e18;
+    for (size_t i = 0; i < path.size(); ++i) {
+      const double d = (path[i] - r).squaredNorm();
+      if (d < best) {
+        best = d;
+        nearest = i;
+      }
+    }
+    double length = std::sqrt(best);
+    for (size_t i = nearest + 1; i < path.size(); ++i) length += (path[i] - path[i - 1]).norm();
+    return length;
+  }
+
   bool Replan(const Pose2& robot, const ros::Time& now) {
     const nav::PlanResult plan = astar_->Plan(*costmap_, {robot.x, robot.y},
                                               {goal_->pose.x, goal_->pose.y});
@@ -356,13 +378,22 @@ class NavNode {
       return;
     }
     goal_->blocked_since.reset();
-    const double distance = std::hypot(goal_->pose.x - robot->x, goal_->pose.y - robot->y);
-    if (distance < goal_->best_distance - stuck_min_progress_m_) {
-      goal_->best_distance = distance;
+    // Progress is the path length still to go: in a maze the straight-line distance to the
+    // goal can grow for a long time on the right way there.
+    const double remaining = RemainingPathLength(*robot);
+    const double no_progress_s = (now - goal_->progress_time).toSec();
+    if (remaining < goal_->best_distance - stuck_min_progress_m_) {
+      goal_->best_distance = remaining;
       goal_->progress_time = now;
-    } else if ((now - goal_->progress_time).toSec() > stuck_timeout_s_) {
+      goal_->band_reset = false;
+    } else if (no_progress_s > stuck_timeout_s_) {
       Abort("stuck");
       return;
+    } else if (no_progress_s > stuck_timeout_s_ / 3 && !goal_->band_reset) {
+      // Recovery before giving up: the band may sit in a local minimum; restart it from the
+      // global path.
+      teb_->Reset();
+      goal_->band_reset = true;
     }
     geometry_msgs::Twist cmd;
     cmd.linear.x = r.cmd.vx;

@@ -2,6 +2,7 @@
 // this node only translates parameters, messages, services and time.
 #include <explore/Bumper.h>
 #include <explore/LoadWorld.h>
+#include <explore/Odometer.h>
 #include <explore/ResetSim.h>
 #include <geometry_msgs/Twist.h>
 #include <nav_msgs/OccupancyGrid.h>
@@ -122,6 +123,7 @@ class SimNode {
     odom_pub_ = nh_.advertise<nav_msgs::Odometry>("odom", 100);
     truth_pub_ = nh_.advertise<nav_msgs::Odometry>("ground_truth", 100);
     bumper_pub_ = nh_.advertise<explore::Bumper>("bumper", 100);
+    odometer_pub_ = pnh_.advertise<explore::Odometer>("odometer", 100);
     if (fake_localization_) {
       map_pub_ = nh_.advertise<nav_msgs::OccupancyGrid>("map", 1, true);
       PublishWorldMap();
@@ -250,6 +252,13 @@ class SimNode {
     truth.pose.pose.position.y = g.y;
     truth.pose.pose.orientation = YawToQuaternion(g.yaw);
     truth_pub_.publish(truth);
+
+    explore::Odometer meter;
+    meter.header.stamp = stamp;
+    meter.header.frame_id = world_frame_;
+    meter.distance_m = sim_->distance_travelled_m();
+    meter.rotation_rad = sim_->rotation_travelled_rad();
+    odometer_pub_.publish(meter);
   }
 
   void PublishBumper(const ros::Time& stamp) {
@@ -357,6 +366,7 @@ class SimNode {
   std::unique_ptr<sim::Simulator> sim_;
   std::mutex sim_mutex_;
   ros::Publisher clock_pub_, scan_pub_, odom_pub_, truth_pub_, bumper_pub_, map_pub_;
+  ros::Publisher odometer_pub_;
   ros::Subscriber cmd_sub_;
   std::vector<ros::Subscriber> ack_subs_;
   ros::ServiceServer reset_srv_, load_srv_;

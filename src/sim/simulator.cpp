@@ -146,6 +146,8 @@ Pose2 Simulator::Reset(StartMode mode, const Pose2& pose, int64_t seed) {
   last_cmd_time_s_ = -kInf;
   bumper_ = BumperState{};
   collision_count_ = 0;
+  travelled_m_ = 0.0;
+  rotated_rad_ = 0.0;
   TakeScan(&scan_);
   return start;
 }
@@ -190,6 +192,8 @@ void Simulator::IntegrateMotion() {
   // Odometry integrates the executed motion with drift proportional to it.
   const Pose2 moved = Between(from, to);
   const double dist = std::hypot(moved.x, moved.y);
+  travelled_m_ += dist;
+  rotated_rad_ += std::abs(moved.yaw);
   const OdometryNoiseOptions& n = options_.odometry;
   std::normal_distribution<double> unit(0.0, 1.0);
   const double trans_sd = n.trans_stddev_per_m * dist;

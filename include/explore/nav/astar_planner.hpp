@@ -65,26 +65,23 @@ class AStarPlanner {
     int32_t index;    // padded cell index
     uint16_t x, y;    // padded cell coordinates, so no division per expansion
   };
-  // Everything the search keeps per cell, together in one cache line access.
-  struct Node {
-    double g;        // cost from the start
-    int32_t parent;  // padded index, -1 at the start
-    // 2 * generation_ = open, 2 * generation_ + 1 = closed, smaller = not seen this search;
-    // the stamp makes clearing between searches unnecessary.
-    uint32_t state;
-  };
   /// A* from start to goal (padded indices); true when the goal was reached. On failure the
   /// whole component of the start is closed, each closed cell with its optimal cost.
   bool Search(const Costmap& costmap, int start, int goal, PlanResult* result);
   /// Traversable cells within radius_m of a cell (padded indices), nearest first.
   std::vector<int> TraversableNear(const Costmap& costmap, int cx, int cy, double radius_m) const;
   void Extract(const Costmap& costmap, int goal, PlanResult* result) const;
-  bool Closed(int i) const { return nodes_[i].state == 2 * generation_ + 1; }
+  bool Closed(int i) const { return state_[i] == closed_stamp_; }
 
   AStarOptions options_;
-  std::vector<Node> nodes_;
+  // Per cell, in separate arrays so the common check (closed already?) touches 2 bytes:
+  // state_ == closed_stamp_: closed, == closed_stamp_ - 1: open, else not seen this search.
+  // Stamps advance by 2 per search, so nothing is cleared between searches.
+  std::vector<uint16_t> state_;
+  std::vector<double> g_;        // cost from the start, valid when open or closed
+  std::vector<uint8_t> parent_;  // direction index (0..7) of the step into the cell, 8 = start
+  uint16_t closed_stamp_ = 1;
   RadixHeap<HeapItem> heap_;  // keyed by the float bits of f (monotone for positive floats)
-  uint32_t generation_ = 0;
   double step_mult_[256];
 };
 

@@ -111,6 +111,8 @@ class Simulator {
   const BumperState& bumper() const { return bumper_; }
   bool collided() const { return bumper_.any(); }             ///< contact in the last step
   int64_t collision_count() const { return collision_count_; } ///< steps with new contact since reset
+  double distance_travelled_m() const { return travelled_m_; }  ///< true path length since reset
+  double rotation_travelled_rad() const { return rotated_rad_; } ///< true |turn| since reset
   const LaserScan& last_scan() const { return scan_; }
   const grid::World& world() const { return world_; }
   const SimulatorOptions& options() const { return options_; }
@@ -142,6 +144,8 @@ class Simulator {
   Pose2 odom_pose_;
   BumperState bumper_;
   int64_t collision_count_ = 0;
+  double travelled_m_ = 0.0;
+  double rotated_rad_ = 0.0;
   size_t next_list_start_ = 0;
   LaserScan scan_;
 };

@@ -22,6 +22,7 @@ struct TebOptions {
   int min_samples = 3;                ///< fewest band poses [2, max_samples]
   int max_samples = 60;               ///< most band poses
   double horizon_m = 3.0;             ///< band covers the global path this far ahead (0, inf)
+  double progress_window_m = 0.6;     ///< a pose follows path segments this near its progress
   // Obstacles: the footprint as circles on the robot's x axis (centres and radius in metres).
   double footprint_circle_offset_m = 0.02;  ///< circles at x = +-offset (0: one circle)
   double footprint_circle_radius_m = 0.09;  ///< radius of each circle
@@ -45,6 +46,7 @@ struct TebOptions {
   // Goal.
   double xy_goal_tolerance_m = 0.2;   ///< [0, inf)
   double yaw_goal_tolerance_rad = 0.2;  ///< [0, pi]
+  double goal_max_speed_mps = 0.15;   ///< arrived only below this speed [0, inf)
 };
 
 }  // namespace explore::nav::teb

@@ -13,6 +13,7 @@ using namespace explore;  // NOLINT: a .cpp translation unit, never included
 
 namespace explore {
 void BindNav(py::module_& m);
+void BindSlam(py::module_& m);
 }  // namespace explore
 
 namespace {
@@ -237,4 +238,5 @@ PYBIND11_MODULE(_core, m) {
       });
 
   explore::BindNav(m);
+  explore::BindSlam(m);
 }

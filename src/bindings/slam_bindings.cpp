@@ -54,6 +54,8 @@ Pose2 PoseFromRow(const double* r) { return {r[0], r[1], r[2]}; }
 
 }  // namespace
 
+namespace explore {
+
 void BindSlam(py::module_& m) {
   py::module_ s = m.def_submodule("slam", "Karto-style graph SLAM (explore::slam)");
 
@@ -61,6 +63,7 @@ void BindSlam(py::module_& m) {
       .def(py::init<>())
       .def_readwrite("min_range_m", &ScanPreprocessOptions::min_range_m)
       .def_readwrite("max_range_m", &ScanPreprocessOptions::max_range_m)
+      .def_readwrite("miss_range_m", &ScanPreprocessOptions::miss_range_m)
       .def_readwrite("decimation", &ScanPreprocessOptions::decimation);
 
   py::class_<KeyframeSelectorOptions>(s, "KeyframeSelectorOptions")
@@ -94,6 +97,7 @@ void BindSlam(py::module_& m) {
       .def_readwrite("refine_rotation_weight", &MO::refine_rotation_weight)
       .def_readwrite("refine_max_iterations", &MO::refine_max_iterations);
   s.def("default_loop_matcher_options", &DefaultLoopMatcherOptions);
+  s.def("default_tracking_matcher_options", &DefaultTrackingMatcherOptions);
 
   py::class_<PoseGraphOptions>(s, "PoseGraphOptions")
       .def(py::init<>())
@@ -116,12 +120,15 @@ void BindSlam(py::module_& m) {
       .def_readwrite("keyframes", &SlamOptions::keyframes)
       .def_readwrite("sequential_matcher", &SlamOptions::sequential_matcher)
       .def_readwrite("loop_matcher", &SlamOptions::loop_matcher)
+      .def_readwrite("tracking_matcher", &SlamOptions::tracking_matcher)
       .def_readwrite("pose_graph", &SlamOptions::pose_graph)
       .def_readwrite("mapper", &SlamOptions::mapper)
       .def_readwrite("sensor_pose", &SlamOptions::sensor_pose)
       .def_readwrite("min_scan_points", &SlamOptions::min_scan_points)
       .def_readwrite("scan_buffer_distance_m", &SlamOptions::scan_buffer_distance_m)
       .def_readwrite("scan_buffer_size", &SlamOptions::scan_buffer_size)
+      .def_readwrite("track_scans", &SlamOptions::track_scans)
+      .def_readwrite("min_tracking_response", &SlamOptions::min_tracking_response)
       .def_readwrite("min_sequential_response", &SlamOptions::min_sequential_response)
       .def_readwrite("odometry_translation_stddev_m", &SlamOptions::odometry_translation_stddev_m)
       .def_readwrite("odometry_rotation_stddev_rad", &SlamOptions::odometry_rotation_stddev_rad)
@@ -142,11 +149,17 @@ void BindSlam(py::module_& m) {
       .def_readonly("skipped_scans", &SlamStats::skipped_scans)
       .def_readonly("keyframes", &SlamStats::keyframes)
       .def_readonly("odometry_fallbacks", &SlamStats::odometry_fallbacks)
+      .def_readonly("tracked_scans", &SlamStats::tracked_scans)
+      .def_readonly("tracking_fallbacks", &SlamStats::tracking_fallbacks)
       .def_readonly("near_chain_links", &SlamStats::near_chain_links)
       .def_readonly("loop_closures", &SlamStats::loop_closures)
       .def_readonly("loop_attempts", &SlamStats::loop_attempts)
       .def_readonly("optimizations", &SlamStats::optimizations)
       .def_readonly("last_response", &SlamStats::last_response);
+
+  py::class_<ScanReference>(s, "ScanReference")
+      .def_readonly("keyframe", &ScanReference::keyframe)
+      .def_readonly("relative", &ScanReference::relative);
 
   py::class_<MatchResult>(s, "MatchResult")
       .def_readonly("pose", &MatchResult::pose)
@@ -205,26 +218,39 @@ void BindSlam(py::module_& m) {
             }
             const py::ssize_t n = ranges.shape(0), beams = ranges.shape(1);
             py::array_t<bool> keyframe(n);
-            bool* out = keyframe.mutable_data();
+            py::array_t<int> reference(n);
+            py::array_t<double> relative({n, py::ssize_t{3}});
+            bool* kf = keyframe.mutable_data();
+            int* ref = reference.mutable_data();
+            double* rel = relative.mutable_data();
             const double* st = stamps_s.data();
             const double* od = odom_poses.data();
             const float* rg = ranges.data();
-            py::gil_scoped_release release;
-            std::vector<float> r(beams);
-            for (py::ssize_t i = 0; i < n; ++i) {
-              std::memcpy(r.data(), rg + i * beams, sizeof(float) * beams);
-              out[i] = slam.AddScan(st[i], PoseFromRow(od + 3 * i), r, angle_min_rad,
-                                    angle_increment_rad, range_min_m, range_max_m);
+            {
+              py::gil_scoped_release release;
+              std::vector<float> r(beams);
+              for (py::ssize_t i = 0; i < n; ++i) {
+                std::memcpy(r.data(), rg + i * beams, sizeof(float) * beams);
+                kf[i] = slam.AddScan(st[i], PoseFromRow(od + 3 * i), r, angle_min_rad,
+                                     angle_increment_rad, range_min_m, range_max_m);
+                const ScanReference sr = slam.LastScanReference();
+                ref[i] = sr.keyframe;
+                rel[3 * i] = sr.relative.x;
+                rel[3 * i + 1] = sr.relative.y;
+                rel[3 * i + 2] = sr.relative.yaw;
+              }
             }
-            return keyframe;
+            return py::make_tuple(keyframe, reference, relative);
           },
           py::arg("stamps_s").noconvert(), py::arg("odom_poses").noconvert(),
           py::arg("ranges_m").noconvert(), py::arg("angle_min_rad"),
           py::arg("angle_increment_rad"), py::arg("range_min_m"), py::arg("range_max_m"),
-          "Many scans of one geometry at once (GIL released); returns the keyframe flags")
+          "Many scans of one geometry at once (GIL released); returns (keyframe flags [N], "
+          "reference keyframe [N], pose relative to it [N,3]), see last_scan_reference")
       .def("reset", &Slam::Reset)
       .def("map_to_odom", &Slam::MapToOdom)
       .def("current_pose", &Slam::CurrentPose)
+      .def("last_scan_reference", &Slam::LastScanReference)
       .def("keyframe_poses", [](const Slam& slam) { return PosesArray(slam.KeyframePoses()); },
            "Optimised keyframe poses [K,3] (x, y, yaw), map frame")
       .def("keyframe_odom_poses",
@@ -266,3 +292,5 @@ void BindSlam(py::module_& m) {
           },
           py::arg("resolution_m") = 0.05, "Occupancy grid of the optimised keyframes");
 }
+
+}  // namespace explore

@@ -1,0 +1,106 @@
+#pragma once
+// Correlative scan matching (Olson 2009, Karto): exhaustive search of a window of poses on a
+// likelihood grid, coarse then fine, with an optional continuous refinement.
+
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "explore/grid/geometry.hpp"
+#include "explore/slam/likelihood_grid.hpp"
+
+namespace explore::slam {
+
+struct CorrelativeScanMatcherOptions {
+  /// Half-width of the square translation window around the guess, metres.
+  double search_window_m = 0.3;
+  /// Half-width of the angular window around the guess, radians.
+  double search_angle_rad = 0.349;
+  /// Cell size of the fine likelihood grid, metres.
+  double resolution_m = 0.02;
+  /// The coarse grid's cells are coarse_factor x coarse_factor fine cells (max-pooled).
+  int coarse_factor = 4;
+  /// Angular step of the coarse search, radians.
+  double coarse_angle_step_rad = 0.00873;
+  /// Angular step of the fine search around each coarse candidate, radians.
+  double fine_angle_step_rad = 0.00175;
+  /// Standard deviation of the Gaussian smear of map points in the grid, metres.
+  double smear_sigma_m = 0.03;
+  /// The coarse search uses the scan thinned to one point per cell of this size (0: all), metres.
+  double coarse_point_spacing_m = 0.05;
+  /// Best coarse poses searched again at fine resolution.
+  int num_coarse_candidates = 6;
+  /// Karto's penalty for straying from the guess: response *= max(min_distance_penalty,
+  /// 1 - distance_penalty_gain * d^2 / distance_variance_penalty_m2), d in metres.
+  double distance_penalty_gain = 0.2;
+  double distance_variance_penalty_m2 = 0.3;  ///< metres^2
+  double min_distance_penalty = 0.5;
+  /// The same for the heading: max(min_angle_penalty, 1 - gain * a^2 / variance), a in radians.
+  double angle_penalty_gain = 0.2;
+  double angle_variance_penalty_rad2 = 0.35;  ///< radians^2
+  double min_angle_penalty = 0.9;
+  /// Poses whose response is within this of the best one make up the covariance estimate.
+  double covariance_response_drop = 0.1;
+  /// Floors of the estimated variances: metres^2 and radians^2.
+  double min_position_variance_m2 = 1e-4;
+  double min_yaw_variance_rad2 = 3e-6;
+  /// Refines the best lattice pose by a least-squares fit of the scan on the bicubic-interpolated
+  /// grid (sub-cell accuracy).
+  bool refine = true;
+  /// Weights that keep the refinement near the lattice pose: per metre and per radian, relative
+  /// to a unit weight for the whole scan's mismatch.
+  double refine_translation_weight = 2.0;
+  double refine_rotation_weight = 5.0;
+  int refine_max_iterations = 10;
+};
+
+/// Outcome of one match.
+struct MatchResult {
+  Pose2 pose;             ///< best robot pose, world frame (metres, radians)
+  double response = 0.0;  ///< mean likelihood of the scan points at the best lattice pose, [0, 1]
+  /// Covariance of (x, y, yaw) in the world frame from the spread of the responses, m^2 / rad^2.
+  Eigen::Matrix3d covariance = Eigen::Matrix3d::Identity();
+  /// Covariance of (x, y) from the spread of the coarse responses over the whole window, at the
+  /// best coarse heading: large when the window holds several good matches (a corridor), m^2.
+  Eigen::Matrix2d coarse_covariance = Eigen::Matrix2d::Identity();
+};
+
+/// The fine likelihood grid of a set of map points and its max-pooled coarse copy, built once
+/// and matched against many times (the scans between two keyframes).
+struct CorrelationMap {
+  LikelihoodGrid fine;
+  LikelihoodGrid coarse;
+  bool empty() const { return fine.empty(); }
+};
+
+/// Matches a scan against a set of map points. Deterministic and stateless between calls.
+class CorrelativeScanMatcher {
+ public:
+  explicit CorrelativeScanMatcher(const CorrelativeScanMatcherOptions& options)
+      : options_(options) {}
+
+  /// Grids of map_points_m (world frame, metres) over the part of [min_m, max_m] (metres) that
+  /// the points can influence, at this matcher's resolution and smear.
+  CorrelationMap BuildMap(const std::vector<Eigen::Vector2f>& map_points_m,
+                          const Eigen::Vector2d& min_m, const Eigen::Vector2d& max_m) const;
+
+  /// Matches scan_points_m (robot frame, metres) on a prebuilt map around guess; see below.
+  MatchResult Match(const CorrelationMap& map, const std::vector<Eigen::Vector2f>& scan_points_m,
+                    const Pose2& guess, bool penalize) const;
+
+  /// The pose of scan_points_m (robot frame, metres) that best explains map_points_m (world
+  /// frame, metres), searched in the window around guess; with penalize, responses far from the
+  /// guess are discounted. A response of 0 means nothing overlapped.
+  MatchResult Match(const std::vector<Eigen::Vector2f>& map_points_m,
+                    const std::vector<Eigen::Vector2f>& scan_points_m, const Pose2& guess,
+                    bool penalize) const;
+
+  const CorrelativeScanMatcherOptions& options() const { return options_; }
+
+ private:
+  double Penalty(double dx_m, double dy_m, double dyaw_rad) const;
+
+  CorrelativeScanMatcherOptions options_;
+};
+
+}  // namespace explore::slam

@@ -1,0 +1,164 @@
+#pragma once
+// Karto-style graph SLAM (thesis section 3.2): keyframes from odometry travel, correlative scan
+// matching against a running buffer, near-chain links and loop closures, a Ceres pose graph,
+// and an occupancy grid rebuilt from the optimised keyframes.
+
+#include <vector>
+
+#include "explore/grid/geometry.hpp"
+#include "explore/grid/grid_map.hpp"
+#include "explore/slam/keyframe_selector.hpp"
+#include "explore/slam/occupancy_mapper.hpp"
+#include "explore/slam/pose_graph.hpp"
+#include "explore/slam/scan.hpp"
+#include "explore/slam/scan_matcher.hpp"
+
+namespace explore::slam {
+
+/// Defaults of the wide, coarse matcher that proposes loop closures.
+CorrelativeScanMatcherOptions DefaultLoopMatcherOptions();
+/// Defaults of the narrow matcher that tracks the scans between keyframes.
+CorrelativeScanMatcherOptions DefaultTrackingMatcherOptions();
+
+struct SlamOptions {
+  ScanPreprocessOptions scan;
+  KeyframeSelectorOptions keyframes;
+  /// Matches each keyframe against the running buffer and refines near-chain and loop matches.
+  CorrelativeScanMatcherOptions sequential_matcher;
+  /// Proposes loop closures in a wide window.
+  CorrelativeScanMatcherOptions loop_matcher = DefaultLoopMatcherOptions();
+  /// Tracks non-keyframe scans on the running buffer's grid; its grid fields (resolution_m,
+  /// coarse_factor, smear_sigma_m) are unused, the grid is the sequential matcher's.
+  CorrelativeScanMatcherOptions tracking_matcher = DefaultTrackingMatcherOptions();
+  PoseGraphOptions pose_graph;
+  OccupancyMapperOptions mapper;
+  /// Mounting pose of the laser in the robot (base) frame, metres and radians.
+  Pose2 sensor_pose;
+
+  /// Scans with fewer hit points are skipped (not keyframes).
+  int min_scan_points = 20;
+  /// The running buffer: the latest keyframes up to this much travel and this many keyframes.
+  double scan_buffer_distance_m = 10.0;
+  int scan_buffer_size = 70;
+  /// Matches every non-keyframe scan against the running buffer (a laser odometry between
+  /// keyframes) so that CurrentPose() and the poses of those scans do not carry odometry drift.
+  bool track_scans = true;
+  /// Tracking matches below this response fall back to odometry.
+  double min_tracking_response = 0.3;
+  /// Sequential matches below this response fall back to odometry.
+  double min_sequential_response = 0.1;
+  /// Covariance of such an odometry fallback edge: metres and radians (standard deviations).
+  double odometry_translation_stddev_m = 0.1;
+  double odometry_rotation_stddev_rad = 0.1;
+
+  /// Links each keyframe to earlier chains it is already connected to through the graph within
+  /// link_max_distance_m (Karto's near chains), when the match reaches link_min_response.
+  bool link_near_chains = true;
+  double link_max_distance_m = 1.5;
+  double link_min_response = 0.6;
+  /// Near chains shorter than this many keyframes are not matched.
+  int link_min_chain_size = 5;
+
+  /// Loop closure: chains of at least loop_min_chain_size keyframes within
+  /// loop_search_max_distance_m (metres) that the graph does not already connect nearby.
+  bool close_loops = true;
+  double loop_search_max_distance_m = 4.0;
+  int loop_min_chain_size = 10;
+  /// Gates of the coarse match: response, and the larger standard deviation of its position
+  /// covariance (metres); then the fine match's response.
+  double loop_min_response_coarse = 0.35;
+  double loop_max_position_stddev_coarse_m = 0.25;
+  double loop_min_response_fine = 0.5;
+};
+
+/// A keyframe: its scan, stamp and odometry; its pose lives in the graph under the same index.
+struct Keyframe {
+  double stamp_s = 0.0;  ///< seconds
+  Pose2 odom_pose;       ///< odom -> base at the scan, metres and radians
+  PointScan scan;        ///< robot frame
+};
+
+/// Where a scan sits relative to a keyframe: its map pose is the keyframe's (optimised) pose
+/// composed with relative, for as long as the graph lives.
+struct ScanReference {
+  int keyframe = -1;  ///< keyframe index; -1 before the first keyframe
+  Pose2 relative;     ///< metres, radians
+};
+
+/// Counters for logs and tests.
+struct SlamStats {
+  int scans = 0;              ///< scans given to AddScan
+  int skipped_scans = 0;      ///< scans with too few valid points
+  int keyframes = 0;
+  int odometry_fallbacks = 0; ///< sequential matches below min_sequential_response
+  int tracked_scans = 0;      ///< non-keyframe scans matched on the running buffer
+  int tracking_fallbacks = 0; ///< tracking matches below min_tracking_response
+  int near_chain_links = 0;
+  int loop_closures = 0;
+  int loop_attempts = 0;
+  int optimizations = 0;
+  double last_response = 0.0; ///< response of the latest sequential match
+};
+
+/// The SLAM core. Not thread-safe; deterministic for the same input.
+class Slam {
+ public:
+  explicit Slam(const SlamOptions& options = {});
+
+  /// Processes one scan with the odometry pose odom -> base at its stamp (metres, radians).
+  /// Returns true when the scan became a keyframe.
+  bool AddScan(const LaserScan& scan, const Pose2& odom_pose);
+  /// The same with the fields of a LaserScan spelled out (seconds, radians, metres).
+  bool AddScan(double stamp_s, const Pose2& odom_pose, const std::vector<float>& ranges_m,
+               double angle_min_rad, double angle_increment_rad, double range_min_m,
+               double range_max_m);
+  /// Forgets the graph, the map and the odometry history.
+  void Reset();
+
+  /// The correction map -> odom, metres and radians (identity before the first keyframe).
+  Pose2 MapToOdom() const { return map_to_odom_; }
+  /// The robot pose map -> base at the latest scan.
+  Pose2 CurrentPose() const { return current_pose_; }
+  /// The latest scan relative to the latest keyframe (itself when it became one).
+  ScanReference LastScanReference() const { return last_reference_; }
+  /// Optimised keyframe poses, map frame, in keyframe order.
+  std::vector<Pose2> KeyframePoses() const;
+  const std::vector<Keyframe>& keyframes() const { return keyframes_; }
+  const PoseGraph& graph() const { return graph_; }
+  const SlamStats& stats() const { return stats_; }
+  const SlamOptions& options() const { return options_; }
+
+  /// Occupancy grid of all keyframes at their optimised poses (resolution in metres).
+  grid::GridMap BuildMap(double resolution_m) const;
+
+ private:
+  void AddSequentialEdge(int id, const Pose2& guess);
+  void RebuildLocalMap(int id);
+  void FinishScan(const Pose2& pose, const Pose2& odom_pose);
+  void LinkNearChains(int id);
+  bool CloseLoops(int id);
+  /// Keyframes reachable from id through graph edges without leaving max_distance_m of it.
+  std::vector<char> NearLinkedNodes(int id, double max_distance_m) const;
+  std::vector<int> RunningBuffer(int id) const;
+  std::vector<Eigen::Vector2f> WorldPoints(const std::vector<int>& ids) const;
+  int ClosestNode(const std::vector<int>& ids, const Pose2& pose) const;
+  void AddMatchEdge(int from, int to, const Pose2& to_pose, const Eigen::Matrix3d& world_cov,
+                    EdgeType type);
+
+  SlamOptions options_;
+  KeyframeSelector selector_;
+  CorrelativeScanMatcher sequential_matcher_;
+  CorrelativeScanMatcher loop_matcher_;
+  CorrelativeScanMatcher tracking_matcher_;
+  CorrelationMap local_map_;  // the running buffer after the latest keyframe
+  PoseGraph graph_;
+  std::vector<Keyframe> keyframes_;
+  Pose2 map_to_odom_;
+  Pose2 current_pose_;
+  Pose2 last_odom_;
+  bool has_last_odom_ = false;
+  ScanReference last_reference_;
+  SlamStats stats_;
+};
+
+}  // namespace explore::slam

@@ -1,0 +1,310 @@
+#include "explore/slam/scan_matcher.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <tuple>
+
+#include <ceres/ceres.h>
+#include <ceres/cubic_interpolation.h>
+
+#include "explore/slam/likelihood_grid.hpp"
+#include "explore/slam/scan.hpp"
+
+namespace explore::slam {
+namespace {
+
+/// Sums of grid values of the points rotated by yaw and shifted by centre + (i, j) cells, for
+/// every i, j in [-half, half]: the lookup table of one candidate angle, slid over the window.
+/// scores has (2 half + 1)^2 entries, index (j + half) * (2 half + 1) + (i + half).
+void ScoreWindow(const LikelihoodGrid& grid, const std::vector<Eigen::Vector2f>& points,
+                 double yaw, const Eigen::Vector2d& centre, int half, std::vector<int>* scores) {
+  const int side = 2 * half + 1;
+  scores->assign(static_cast<size_t>(side) * side, 0);
+  const double c = std::cos(yaw), s = std::sin(yaw);
+  const double inv = 1.0 / grid.resolution_m();
+  const int w = grid.width(), h = grid.height();
+  const uint8_t* cells = grid.cells().data();
+  int* out = scores->data();
+  for (const Eigen::Vector2f& p : points) {
+    const double x = c * p.x() - s * p.y() + centre.x();
+    const double y = s * p.x() + c * p.y() + centre.y();
+    const int cx = static_cast<int>(std::floor((x - grid.origin_m().x()) * inv));
+    const int cy = static_cast<int>(std::floor((y - grid.origin_m().y()) * inv));
+    if (cx + half < 0 || cy + half < 0 || cx - half >= w || cy - half >= h) continue;
+    const int i0 = std::max(-half, -cx), i1 = std::min(half, w - 1 - cx);
+    const int j0 = std::max(-half, -cy), j1 = std::min(half, h - 1 - cy);
+    for (int j = j0; j <= j1; ++j) {
+      const uint8_t* row = cells + static_cast<size_t>(cy + j) * w + cx;
+      int* dst = out + (j + half) * side + half;
+      for (int i = i0; i <= i1; ++i) dst[i] += row[i];
+    }
+  }
+}
+
+struct Candidate {
+  double score;  // penalised response
+  double response;
+  double x, y, yaw;
+};
+
+// Mismatch of the scan on the bicubic-interpolated grid, one residual per point.
+struct FieldCost {
+  using Interpolator = ceres::BiCubicInterpolator<ceres::Grid2D<uint8_t, 1>>;
+  const Interpolator* interpolator;
+  const std::vector<Eigen::Vector2f>* points;
+  double origin_x, origin_y, inv_resolution, weight;
+
+  template <typename T>
+  bool operator()(const T* pose, T* residual) const {
+    const T c = ceres::cos(pose[2]), s = ceres::sin(pose[2]);
+    for (size_t i = 0; i < points->size(); ++i) {
+      const Eigen::Vector2f& p = (*points)[i];
+      const T x = c * T(p.x()) - s * T(p.y()) + pose[0];
+      const T y = s * T(p.x()) + c * T(p.y()) + pose[1];
+      // Sample (row, col) sits at the cell centre.
+      const T col = (x - origin_x) * inv_resolution - 0.5;
+      const T row = (y - origin_y) * inv_resolution - 0.5;
+      T v;
+      interpolator->Evaluate(row, col, &v);
+      residual[i] = weight * (1.0 - v / double(LikelihoodGrid::kMaxValue));
+    }
+    return true;
+  }
+};
+
+struct PriorCost {
+  double x0, y0, yaw0, translation_weight, rotation_weight;
+  template <typename T>
+  bool operator()(const T* pose, T* residual) const {
+    residual[0] = translation_weight * (pose[0] - x0);
+    residual[1] = translation_weight * (pose[1] - y0);
+    residual[2] = rotation_weight * (pose[2] - yaw0);
+    return true;
+  }
+};
+
+Pose2 Refine(const LikelihoodGrid& grid, const std::vector<Eigen::Vector2f>& points,
+             const Pose2& start, const CorrelativeScanMatcherOptions& o) {
+  ceres::Grid2D<uint8_t, 1> data(grid.cells().data(), 0, grid.height(), 0, grid.width());
+  const FieldCost::Interpolator interpolator(data);
+  double pose[3] = {start.x, start.y, start.yaw};
+  ceres::Problem::Options problem_options;
+  ceres::Problem problem(problem_options);
+  const double weight = 1.0 / std::sqrt(static_cast<double>(points.size()));
+  auto* field = new ceres::AutoDiffCostFunction<FieldCost, ceres::DYNAMIC, 3>(
+      new FieldCost{&interpolator, &points, grid.origin_m().x(), grid.origin_m().y(),
+                    1.0 / grid.resolution_m(), weight},
+      static_cast<int>(points.size()));
+  problem.AddResidualBlock(field, nullptr, pose);
+  problem.AddResidualBlock(new ceres::AutoDiffCostFunction<PriorCost, 3, 3>(new PriorCost{
+                               start.x, start.y, start.yaw, o.refine_translation_weight,
+                               o.refine_rotation_weight}),
+                           nullptr, pose);
+  ceres::Solver::Options solver;
+  solver.linear_solver_type = ceres::DENSE_QR;
+  solver.max_num_iterations = o.refine_max_iterations;
+  solver.num_threads = 1;
+  solver.logging_type = ceres::SILENT;
+  ceres::Solver::Summary summary;
+  ceres::Solve(solver, &problem, &summary);
+  // A refinement that runs off the lattice optimum's cell is not trusted.
+  if (!summary.IsSolutionUsable() ||
+      std::hypot(pose[0] - start.x, pose[1] - start.y) > 2.0 * grid.resolution_m() ||
+      std::abs(pose[2] - start.yaw) > 2.0 * o.fine_angle_step_rad + 1e-9) {
+    return start;
+  }
+  return {pose[0], pose[1], NormalizeAngle(pose[2])};
+}
+
+}  // namespace
+
+double CorrelativeScanMatcher::Penalty(double dx_m, double dy_m, double dyaw_rad) const {
+  const CorrelativeScanMatcherOptions& o = options_;
+  const double d = std::max(o.min_distance_penalty,
+                            1.0 - o.distance_penalty_gain * (dx_m * dx_m + dy_m * dy_m) /
+                                      o.distance_variance_penalty_m2);
+  const double a = std::max(o.min_angle_penalty, 1.0 - o.angle_penalty_gain * dyaw_rad *
+                                                           dyaw_rad /
+                                                           o.angle_variance_penalty_rad2);
+  return d * a;
+}
+
+CorrelationMap CorrelativeScanMatcher::BuildMap(const std::vector<Eigen::Vector2f>& map_points_m,
+                                                const Eigen::Vector2d& min_m,
+                                                const Eigen::Vector2d& max_m) const {
+  CorrelationMap map;
+  if (map_points_m.empty()) return map;
+  const double smear_reach = 3.0 * options_.smear_sigma_m + options_.resolution_m;
+  Eigen::Vector2d lo = Eigen::Vector2d::Constant(std::numeric_limits<double>::max());
+  Eigen::Vector2d hi = -lo;
+  for (const Eigen::Vector2f& p : map_points_m) {
+    lo = lo.cwiseMin(p.cast<double>());
+    hi = hi.cwiseMax(p.cast<double>());
+  }
+  lo = min_m.cwiseMax(lo - Eigen::Vector2d::Constant(smear_reach));
+  hi = max_m.cwiseMin(hi + Eigen::Vector2d::Constant(smear_reach));
+  if ((hi - lo).minCoeff() <= 0.0) return map;
+  map.fine = LikelihoodGrid::Build(map_points_m, lo, hi, options_.resolution_m,
+                                   options_.smear_sigma_m);
+  map.coarse = map.fine.MaxPooled(std::max(1, options_.coarse_factor));
+  return map;
+}
+
+MatchResult CorrelativeScanMatcher::Match(const std::vector<Eigen::Vector2f>& map_points_m,
+                                          const std::vector<Eigen::Vector2f>& scan_points_m,
+                                          const Pose2& guess, bool penalize) const {
+  // The grid covers where the scan can land.
+  double reach = 0.0;
+  for (const Eigen::Vector2f& p : scan_points_m) reach = std::max(reach, double(p.norm()));
+  const Eigen::Vector2d half_box = Eigen::Vector2d::Constant(
+      reach + options_.search_window_m + 3.0 * options_.smear_sigma_m +
+      2.0 * options_.resolution_m * std::max(1, options_.coarse_factor));
+  const Eigen::Vector2d g(guess.x, guess.y);
+  return Match(BuildMap(map_points_m, g - half_box, g + half_box), scan_points_m, guess, penalize);
+}
+
+MatchResult CorrelativeScanMatcher::Match(const CorrelationMap& map,
+                                          const std::vector<Eigen::Vector2f>& scan_points_m,
+                                          const Pose2& guess, bool penalize) const {
+  const CorrelativeScanMatcherOptions& o = options_;
+  MatchResult result;
+  result.pose = guess;
+  if (map.empty() || scan_points_m.empty()) return result;
+  const LikelihoodGrid& fine = map.fine;
+  const LikelihoodGrid& coarse = map.coarse;
+  // The map fixes the cell sizes (it may come from a matcher with other search settings).
+  const double res = fine.resolution_m();
+  const int factor = std::max(1, static_cast<int>(std::lround(coarse.resolution_m() / res)));
+  const double coarse_res = coarse.resolution_m();
+  const Eigen::Vector2d g(guess.x, guess.y);
+
+  // Coarse: every angle of the window, translations at coarse-cell steps.
+  const std::vector<Eigen::Vector2f> coarse_points =
+      o.coarse_point_spacing_m > 0.0 ? VoxelFilter(scan_points_m, o.coarse_point_spacing_m)
+                                     : scan_points_m;
+  const int half_c = std::max(0, static_cast<int>(std::ceil(o.search_window_m / coarse_res)));
+  const int side_c = 2 * half_c + 1;
+  const int n_coarse_angles =
+      std::max(0, static_cast<int>(std::ceil(o.search_angle_rad / o.coarse_angle_step_rad)));
+  const double coarse_norm =
+      1.0 / (LikelihoodGrid::kMaxValue * static_cast<double>(coarse_points.size()));
+  std::vector<int> scores;
+  std::vector<Candidate> candidates;
+  candidates.reserve(static_cast<size_t>(2 * n_coarse_angles + 1) * side_c * side_c);
+  for (int a = -n_coarse_angles; a <= n_coarse_angles; ++a) {
+    const double dyaw = a * o.coarse_angle_step_rad;
+    ScoreWindow(coarse, coarse_points, guess.yaw + dyaw, g, half_c, &scores);
+    for (int j = -half_c; j <= half_c; ++j) {
+      for (int i = -half_c; i <= half_c; ++i) {
+        const double response = scores[(j + half_c) * side_c + i + half_c] * coarse_norm;
+        const double dx = i * coarse_res, dy = j * coarse_res;
+        const double score = penalize ? response * Penalty(dx, dy, dyaw) : response;
+        candidates.push_back({score, response, guess.x + dx, guess.y + dy, guess.yaw + dyaw});
+      }
+    }
+  }
+  {
+    // Ambiguity: the spread of the near-best coarse responses at the best coarse heading.
+    const auto top = std::max_element(candidates.begin(), candidates.end(),
+                                      [](const Candidate& l, const Candidate& r) {
+                                        return l.score < r.score;
+                                      });
+    double norm = 0.0, sxx = 0.0, sxy = 0.0, syy = 0.0;
+    for (const Candidate& c : candidates) {
+      if (c.yaw != top->yaw || c.score < top->score - o.covariance_response_drop) continue;
+      const double dx = c.x - top->x, dy = c.y - top->y;
+      norm += c.score;
+      sxx += c.score * dx * dx;
+      sxy += c.score * dx * dy;
+      syy += c.score * dy * dy;
+    }
+    if (norm > 0.0 && top->score > 0.0) {
+      const double floor_var = coarse_res * coarse_res / 12.0;
+      result.coarse_covariance << std::max(floor_var, sxx / norm), sxy / norm, sxy / norm,
+          std::max(floor_var, syy / norm);
+      result.coarse_covariance /= top->score;
+    }
+  }
+  const size_t n_best = std::min(candidates.size(), size_t(std::max(1, o.num_coarse_candidates)));
+  // Ties keep the candidate closest to the start of the list (stable and deterministic).
+  std::partial_sort(candidates.begin(), candidates.begin() + n_best, candidates.end(),
+                    [](const Candidate& l, const Candidate& r) {
+                      return std::tie(r.score, l.x, l.y, l.yaw) < std::tie(l.score, r.x, r.y, r.yaw);
+                    });
+
+  // Fine: around each coarse candidate, fine cells and fine angles.
+  const int half_f = factor;
+  const int side_f = 2 * half_f + 1;
+  const int n_fine_angles =
+      std::max(0, static_cast<int>(std::round(o.coarse_angle_step_rad / o.fine_angle_step_rad)));
+  const double fine_norm =
+      1.0 / (LikelihoodGrid::kMaxValue * static_cast<double>(scan_points_m.size()));
+  Candidate best{-1.0, 0.0, guess.x, guess.y, guess.yaw};
+  for (size_t k = 0; k < n_best; ++k) {
+    const Candidate& c = candidates[k];
+    for (int a = -n_fine_angles; a <= n_fine_angles; ++a) {
+      const double yaw = c.yaw + a * o.fine_angle_step_rad;
+      ScoreWindow(fine, scan_points_m, yaw, Eigen::Vector2d(c.x, c.y), half_f, &scores);
+      for (int j = -half_f; j <= half_f; ++j) {
+        for (int i = -half_f; i <= half_f; ++i) {
+          const double response = scores[(j + half_f) * side_f + i + half_f] * fine_norm;
+          const double x = c.x + i * res, y = c.y + j * res;
+          const double score =
+              penalize ? response * Penalty(x - guess.x, y - guess.y, yaw - guess.yaw) : response;
+          if (score > best.score) best = {score, response, x, y, yaw};
+        }
+      }
+    }
+  }
+  result.pose = {best.x, best.y, NormalizeAngle(best.yaw)};
+  result.response = best.response;
+  if (best.score <= 0.0) return result;
+
+  // Covariance from the spread of near-best responses (Karto): positions at the best heading,
+  // then headings at the best position, each weighted by its response.
+  const double floor_score = best.score - o.covariance_response_drop;
+  ScoreWindow(fine, scan_points_m, best.yaw, Eigen::Vector2d(best.x, best.y), half_f, &scores);
+  double norm = 0.0, sxx = 0.0, sxy = 0.0, syy = 0.0;
+  for (int j = -half_f; j <= half_f; ++j) {
+    for (int i = -half_f; i <= half_f; ++i) {
+      const double dx = i * res, dy = j * res;
+      double score = scores[(j + half_f) * side_f + i + half_f] * fine_norm;
+      if (penalize) score *= Penalty(best.x + dx - guess.x, best.y + dy - guess.y, best.yaw - guess.yaw);
+      if (score < floor_score) continue;
+      norm += score;
+      sxx += score * dx * dx;
+      sxy += score * dx * dy;
+      syy += score * dy * dy;
+    }
+  }
+  double saa = 0.0, anorm = 0.0;
+  std::vector<int> single;
+  const int n_cov_angles = 2 * n_fine_angles;
+  for (int a = -n_cov_angles; a <= n_cov_angles; ++a) {
+    const double da = a * o.fine_angle_step_rad;
+    ScoreWindow(fine, scan_points_m, best.yaw + da, Eigen::Vector2d(best.x, best.y), 0, &single);
+    double score = single[0] * fine_norm;
+    if (penalize) score *= Penalty(best.x - guess.x, best.y - guess.y, best.yaw + da - guess.yaw);
+    if (score < floor_score) continue;
+    anorm += score;
+    saa += score * da * da;
+  }
+  // Weaker matches are less certain: Karto scales the spread by 1 / response.
+  const double scale = 1.0 / best.score;
+  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+  cov(0, 0) = std::max(o.min_position_variance_m2, sxx / norm * scale);
+  cov(1, 1) = std::max(o.min_position_variance_m2, syy / norm * scale);
+  cov(0, 1) = cov(1, 0) = sxy / norm * scale;
+  // Keep the 2x2 block positive definite after flooring the diagonal.
+  const double max_xy = 0.99 * std::sqrt(cov(0, 0) * cov(1, 1));
+  cov(0, 1) = cov(1, 0) = std::clamp(cov(0, 1), -max_xy, max_xy);
+  cov(2, 2) = std::max(o.min_yaw_variance_rad2, anorm > 0.0 ? saa / anorm * scale : 0.0);
+  result.covariance = cov;
+
+  if (o.refine) result.pose = Refine(fine, scan_points_m, result.pose, o);
+  return result;
+}
+
+}  // namespace explore::slam

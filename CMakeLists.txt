@@ -63,6 +63,8 @@ include_directories(${catkin_INCLUDE_DIRS})
 add_executable(explore_sim src/nodes/sim_node.cpp)
 target_link_libraries(explore_sim explore_core ${catkin_LIBRARIES})
 add_dependencies(explore_sim ${PROJECT_NAME}_generate_messages_cpp)
+add_executable(explore_slam src/nodes/slam_node.cpp)
+target_link_libraries(explore_slam explore_core ${catkin_LIBRARIES})
 add_executable(explore_nav src/nodes/nav_node.cpp)
 target_link_libraries(explore_nav explore_core ${catkin_LIBRARIES})
 add_dependencies(explore_nav ${PROJECT_NAME}_generate_messages_cpp)
@@ -80,7 +82,7 @@ set_target_properties(_core PROPERTIES LIBRARY_OUTPUT_DIRECTORY
 # hook); catkin_install_python would add devel relays that rosrun sees as duplicates.
 file(GLOB EXPLORE_SCRIPTS scripts/*)
 install(PROGRAMS ${EXPLORE_SCRIPTS} DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
-install(TARGETS explore_core explore_sim explore_nav
+install(TARGETS explore_core explore_sim explore_slam explore_nav
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
@@ -102,6 +104,6 @@ if(CATKIN_ENABLE_TESTING)
   find_package(rostest REQUIRED)
   file(GLOB EXPLORE_ROSTESTS CONFIGURE_DEPENDS test/*.test)
   foreach(T ${EXPLORE_ROSTESTS})
-    add_rostest(${T} DEPENDENCIES explore_sim explore_nav _core)
+    add_rostest(${T} DEPENDENCIES explore_sim explore_slam explore_nav _core)
   endforeach()
 endif()

@@ -22,6 +22,7 @@ costmap:
   # that refuses unknown cells could reach none of them. A small cost still prefers known free space.
   unknown_is_traversable: true
   unknown_cost: 20               # cost of an unknown cell [0, 252]
+  unknown_padding_m: 2.0         # unknown space around /map, so goals just past a SLAM map plan [m]
 astar:
   cost_factor: 3.0               # step cost = length * (1 + cost_factor * cell_cost / 252)
   start_escape_radius_m: 0.5     # a start in collision escapes to a free cell this close [m]

@@ -1,12 +1,15 @@
 <launch>
-  <!-- Simulator and navigation without SLAM: the simulator publishes the world as /map and the
-       exact map->odom (fake_localization). Lockstep by default: the simulator waits for the
-       navigation's control cycle on every scan. Used by nav_eval and the navigation rostest. -->
+  <!-- Simulator and navigation, with the map from our SLAM (map:=slam) or, for testing the
+       navigation alone, the world itself (map:=gt: the simulator publishes the world as /map and
+       the exact map->odom). Lockstep by default: the simulator waits on every scan until the
+       SLAM and the navigation are done with it. Used by nav_eval and the rostests. -->
   <arg name="world" default="simple"/>
   <arg name="world_yaml" default="$(find explore)/worlds/$(arg world).yaml"/>
+  <arg name="map" default="gt" doc="gt | slam"/>
   <arg name="real_time_factor" default="0.0"/>
   <arg name="seed" default="0"/>
   <arg name="rviz" default="false"/>
+  <arg name="slam" value="$(eval map == 'slam')"/>
   <param name="/use_sim_time" value="true"/>
   <include file="$(find explore)/launch/robot.launch"/>
   <node pkg="explore" type="explore_sim" name="explore_sim" output="screen" required="true">
@@ -14,10 +17,12 @@
     <param name="world" value="$(arg world_yaml)"/>
     <param name="real_time_factor" value="$(arg real_time_factor)"/>
     <param name="seed" value="$(arg seed)"/>
-    <param name="fake_localization" value="true"/>
-    <rosparam param="lockstep_ack_topics">[/explore_nav/scan_ack]</rosparam>
-    <param name="min_scan_subscribers" value="1"/>
+    <param name="fake_localization" value="$(eval not slam)"/>
+    <rosparam if="$(arg slam)" param="lockstep_ack_topics">[/explore_nav/scan_ack, /explore_slam/scan_ack]</rosparam>
+    <rosparam unless="$(arg slam)" param="lockstep_ack_topics">[/explore_nav/scan_ack]</rosparam>
+    <param name="min_scan_subscribers" value="$(eval 2 if slam else 1)"/>
   </node>
+  <include if="$(arg slam)" file="$(find explore)/launch/slam.launch"/>
   <include file="$(find explore)/launch/nav.launch">
     <arg name="control_on_scan" value="$(eval real_time_factor == 0)"/>
   </include>

@@ -52,6 +52,9 @@ PYBIND11_MODULE(_core, m) {
         return "Pose2(x=" + std::to_string(p.x) + ", y=" + std::to_string(p.y) +
                ", yaw=" + std::to_string(p.yaw) + ")";
       });
+  m.def("compose", &Compose, py::arg("a"), py::arg("b"), "a ∘ b: b given in the frame of a");
+  m.def("between", &Between, py::arg("a"), py::arg("b"), "a^-1 ∘ b: b in the frame of a");
+
   py::class_<Twist2>(m, "Twist2")
       .def(py::init<double, double, double>(), py::arg("vx") = 0.0, py::arg("vy") = 0.0,
            py::arg("wz") = 0.0)

@@ -28,7 +28,8 @@ void BindNav(py::module_& m) {
       .def_readwrite("cost_scaling_factor", &CostmapOptions::cost_scaling_factor)
       .def_readwrite("occupied_threshold", &CostmapOptions::occupied_threshold)
       .def_readwrite("unknown_is_traversable", &CostmapOptions::unknown_is_traversable)
-      .def_readwrite("unknown_cost", &CostmapOptions::unknown_cost);
+      .def_readwrite("unknown_cost", &CostmapOptions::unknown_cost)
+      .def_readwrite("unknown_padding_m", &CostmapOptions::unknown_padding_m);
 
   py::class_<Costmap>(m, "Costmap")
       .def(py::init<CostmapOptions>(), py::arg("options") = CostmapOptions{})

@@ -27,6 +27,23 @@ int GridMap::CountFree() const {
   return n;
 }
 
+GridMap PadMap(const GridMap& map, int cells) {
+  if (cells <= 0) return map;
+  GridMap out;
+  out.width = map.width + 2 * cells;
+  out.height = map.height + 2 * cells;
+  out.resolution_m = map.resolution_m;
+  out.origin_x_m = map.origin_x_m - cells * map.resolution_m;
+  out.origin_y_m = map.origin_y_m - cells * map.resolution_m;
+  out.cells.assign(static_cast<size_t>(out.width) * out.height, GridMap::kUnknown);
+  for (int y = 0; y < map.height; ++y) {
+    std::copy(map.cells.begin() + static_cast<size_t>(y) * map.width,
+              map.cells.begin() + static_cast<size_t>(y + 1) * map.width,
+              out.cells.begin() + static_cast<size_t>(y + cells) * out.width + cells);
+  }
+  return out;
+}
+
 std::vector<Box2> MergeBlockingCells(const GridMap& map, bool unknown_blocks) {
   auto blocks = [&](int8_t v) { return v > GridMap::kFree || (unknown_blocks && v == GridMap::kUnknown); };
   struct Open {

@@ -61,7 +61,9 @@ void Costmap::Resize(const grid::GridMap& map) {
   padded_.assign(static_cast<size_t>(width_ + 2) * (height_ + 2), kLethal);
 }
 
-int64_t Costmap::SetMap(const grid::GridMap& map) {
+int64_t Costmap::SetMap(const grid::GridMap& unpadded) {
+  const grid::GridMap map = grid::PadMap(
+      unpadded, static_cast<int>(std::ceil(options_.unknown_padding_m / unpadded.resolution_m)));
   const bool same_geometry = map.width == width_ && map.height == height_ &&
                              map.resolution_m == resolution_m_ && map.origin_x_m == origin_x_m_ &&
                              map.origin_y_m == origin_y_m_ && !static_layer_.empty();

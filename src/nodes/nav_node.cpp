@@ -52,6 +52,7 @@ nav::CostmapOptions ReadCostmapOptions(const ros::NodeHandle& pnh,
   EXPLORE_PARAM(pnh, "costmap/", o, occupied_threshold);
   EXPLORE_PARAM(pnh, "costmap/", o, unknown_is_traversable);
   EXPLORE_PARAM(pnh, "costmap/", o, unknown_cost);
+  EXPLORE_PARAM(pnh, "costmap/", o, unknown_padding_m);
   return o;
 }
 

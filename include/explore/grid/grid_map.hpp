@@ -34,6 +34,9 @@ struct GridMap {
   int CountFree() const;
 };
 
+/// The map grown by `cells` unknown cells on every side (same resolution, origin moved).
+GridMap PadMap(const GridMap& map, int cells);
+
 /// Covers every cell that blocks motion (occupied, and unknown when unknown_blocks) with
 /// axis-aligned boxes: horizontal runs of blocking cells merged with identical runs in the rows
 /// above. Walls of a drawn map become a few boxes each instead of one box per cell.

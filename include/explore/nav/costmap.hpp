@@ -21,6 +21,9 @@ struct CostmapOptions {
   /// Plan through unknown cells (the thesis does: goals lie at or beyond the frontier).
   bool unknown_is_traversable = true;
   int unknown_cost = 20;              ///< cost of a traversable unknown cell, 0..252
+  /// Unknown space added around the map, metres: a growing SLAM map covers only what was seen,
+  /// and goals just beyond it must still be plannable.
+  double unknown_padding_m = 0.0;
 };
 
 /// Cell costs: 0 free, 1..252 inflated, 253 inscribed (collision for the robot centre),

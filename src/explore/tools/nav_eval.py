@@ -64,9 +64,6 @@ def main(argv: list[str] | None = None) -> int:
     except ValueError as e:
         print(f"nav_eval: {e}", file=sys.stderr)
         return 2
-    if args.map == "slam":
-        print("nav_eval: --map slam needs explore_slam, which is not built yet", file=sys.stderr)
-        return 2
 
     import actionlib
     import rospy
@@ -79,12 +76,17 @@ def main(argv: list[str] | None = None) -> int:
     launch = config.PACKAGE_DIR / "launch" / "sim_nav.launch"
     results = []
     t_wall = time.monotonic()
-    with launched(launch, {"world_yaml": world_yaml, "seed": args.seed}, log=args.log):
+    with launched(
+        launch, {"world_yaml": world_yaml, "seed": args.seed, "map": args.map}, log=args.log
+    ):
         rospy.init_node("nav_eval", anonymous=True, disable_signals=True)
         state = {"pose": None, "odometer": 0.0, "bumps": 0, "touching": False}
 
         def on_truth(msg: Odometry) -> None:
+            q = msg.pose.pose.orientation
+            yaw = 2.0 * math.atan2(q.z, q.w)
             state["pose"] = (msg.pose.pose.position.x, msg.pose.pose.position.y)
+            state["pose3"] = _core.Pose2(state["pose"][0], state["pose"][1], yaw)
 
         def on_odometer(msg: Odometer) -> None:
             state["odometer"] = msg.distance_m
@@ -111,6 +113,11 @@ def main(argv: list[str] | None = None) -> int:
             if time.monotonic() > deadline:
                 print("nav_eval: move_base or /ground_truth did not come up", file=sys.stderr)
                 return 1
+        # The map frame: the world itself with the ground-truth map; with SLAM, the robot's pose
+        # when the SLAM started (its first keyframe), read off while the robot still stands.
+        world_to_map = _core.Pose2()
+        if args.map == "slam":
+            world_to_map = state["pose3"]
         costmap = _core.Costmap(_core.CostmapOptions())
         costmap.set_map(world.map)
         astar = _core.AStarPlanner()
@@ -127,11 +134,12 @@ def main(argv: list[str] | None = None) -> int:
             if shortest < 0.5:
                 continue
             g = MoveBaseGoal()
+            in_map = _core.between(world_to_map, goal)
             g.target_pose.header.frame_id = "map"
-            g.target_pose.pose.position.x = goal.x
-            g.target_pose.pose.position.y = goal.y
-            g.target_pose.pose.orientation.z = math.sin(goal.yaw / 2)
-            g.target_pose.pose.orientation.w = math.cos(goal.yaw / 2)
+            g.target_pose.pose.position.x = in_map.x
+            g.target_pose.pose.position.y = in_map.y
+            g.target_pose.pose.orientation.z = math.sin(in_map.yaw / 2)
+            g.target_pose.pose.orientation.w = math.cos(in_map.yaw / 2)
             odometer0, bumps0 = state["odometer"], state["bumps"]
             t0 = rospy.Time.now()
             feedback.clear()
@@ -145,11 +153,12 @@ def main(argv: list[str] | None = None) -> int:
             error = math.hypot(end[0] - goal.x, end[1] - goal.y)
             # Where the navigation believed it was at the end (its map frame) against truth.
             believed = feedback.get("p")
-            belief_error = (
-                math.hypot(believed.position.x - end[0], believed.position.y - end[1])
-                if believed
-                else None
-            )
+            belief_error = None
+            if believed:
+                b = _core.compose(
+                    world_to_map, _core.Pose2(believed.position.x, believed.position.y)
+                )
+                belief_error = math.hypot(b.x - end[0], b.y - end[1])
             status = client.get_state() if finished else GoalStatus.ABORTED
             ok = status == GoalStatus.SUCCEEDED and error <= args.tolerance_m
             results.append(

@@ -319,10 +319,21 @@ def _assign(target: Any, values: dict[str, Any], where: str) -> None:
             setattr(target, key, type(getattr(target, key))(value))
 
 
+# Keys of config/slam.yaml that only the explore_slam node reads.
+SLAM_NODE_ONLY_KEYS = {
+    "map_update_interval_s",
+    "map_resolution_m",
+    "transform_publish_period_s",
+    "tf_timeout_s",
+    "frames",
+}
+
+
 def load_slam_options(path: Path = SLAM_YAML) -> Any:
     """SlamOptions from config/slam.yaml (keys equal the option fields; unknown keys are errors)."""
     options = _core.slam.SlamOptions()
-    _assign(options, config.read_yaml(path), str(path))
+    doc = {k: v for k, v in config.read_yaml(path).items() if k not in SLAM_NODE_ONLY_KEYS}
+    _assign(options, doc, str(path))
     return options
 
 

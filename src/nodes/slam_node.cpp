@@ -1,0 +1,345 @@
+// explore_slam: the ROS bridge of the SLAM core (src/slam): /scan and tf odom->base_link in,
+// /map, tf map->odom, ~pose and ~graph out. All mapping lives in the core.
+#include <geometry_msgs/PoseStamped.h>
+#include <nav_msgs/OccupancyGrid.h>
+#include <ros/ros.h>
+#include <sensor_msgs/LaserScan.h>
+#include <std_msgs/Header.h>
+#include <std_srvs/Empty.h>
+#include <tf2_ros/buffer.h>
+#include <tf2_ros/transform_broadcaster.h>
+#include <tf2_ros/transform_listener.h>
+#include <visualization_msgs/MarkerArray.h>
+
+#include <cmath>
+#include <mutex>
+#include <set>
+#include <string>
+
+#include "explore/slam/slam.hpp"
+
+namespace explore {
+namespace {
+
+double YawOf(const geometry_msgs::Quaternion& q) {
+  return std::atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z));
+}
+
+geometry_msgs::Quaternion QuaternionOf(double yaw) {
+  geometry_msgs::Quaternion q;
+  q.z = std::sin(0.5 * yaw);
+  q.w = std::cos(0.5 * yaw);
+  return q;
+}
+
+/// Reads private parameters into option fields and remembers every key it read, so keys that
+/// match no field can be reported (config/slam.yaml: an unknown key is an error).
+class ParamReader {
+ public:
+  explicit ParamReader(const ros::NodeHandle& pnh) : pnh_(pnh) {}
+  template <typename T>
+  void Read(const std::string& key, T* value) {
+    used_.insert(pnh_.resolveName(key));
+    pnh_.param(key, *value, *value);
+  }
+  /// Parameters under the node's namespace that nothing read.
+  std::vector<std::string> Unused() const {
+    std::vector<std::string> names, unused;
+    ros::param::getParamNames(names);
+    const std::string prefix = pnh_.getNamespace() + "/";
+    for (const auto& n : names) {
+      if (n.rfind(prefix, 0) == 0 && !used_.count(n)) unused.push_back(n);
+    }
+    return unused;
+  }
+
+ private:
+  ros::NodeHandle pnh_;
+  std::set<std::string> used_;
+};
+
+#define EXPLORE_READ(reader, prefix, s, field) (reader).Read(std::string(prefix) + #field, &(s).field)
+
+void ReadMatcher(ParamReader& r, const std::string& p, slam::CorrelativeScanMatcherOptions& m) {
+  EXPLORE_READ(r, p, m, search_window_m);
+  EXPLORE_READ(r, p, m, search_angle_rad);
+  EXPLORE_READ(r, p, m, resolution_m);
+  EXPLORE_READ(r, p, m, coarse_factor);
+  EXPLORE_READ(r, p, m, coarse_angle_step_rad);
+  EXPLORE_READ(r, p, m, fine_angle_step_rad);
+  EXPLORE_READ(r, p, m, smear_sigma_m);
+  EXPLORE_READ(r, p, m, coarse_point_spacing_m);
+  EXPLORE_READ(r, p, m, num_coarse_candidates);
+  EXPLORE_READ(r, p, m, distance_penalty_gain);
+  EXPLORE_READ(r, p, m, distance_variance_penalty_m2);
+  EXPLORE_READ(r, p, m, min_distance_penalty);
+  EXPLORE_READ(r, p, m, angle_penalty_gain);
+  EXPLORE_READ(r, p, m, angle_variance_penalty_rad2);
+  EXPLORE_READ(r, p, m, min_angle_penalty);
+  EXPLORE_READ(r, p, m, covariance_response_drop);
+  EXPLORE_READ(r, p, m, min_position_variance_m2);
+  EXPLORE_READ(r, p, m, min_yaw_variance_rad2);
+  EXPLORE_READ(r, p, m, refine);
+  EXPLORE_READ(r, p, m, refine_translation_weight);
+  EXPLORE_READ(r, p, m, refine_rotation_weight);
+  EXPLORE_READ(r, p, m, refine_max_iterations);
+}
+
+slam::SlamOptions ReadSlamOptions(ParamReader& r) {
+  slam::SlamOptions o;
+  EXPLORE_READ(r, "scan/", o.scan, min_range_m);
+  EXPLORE_READ(r, "scan/", o.scan, max_range_m);
+  EXPLORE_READ(r, "scan/", o.scan, miss_range_m);
+  EXPLORE_READ(r, "scan/", o.scan, decimation);
+  EXPLORE_READ(r, "keyframes/", o.keyframes, min_travel_distance_m);
+  EXPLORE_READ(r, "keyframes/", o.keyframes, min_travel_heading_rad);
+  ReadMatcher(r, "sequential_matcher/", o.sequential_matcher);
+  ReadMatcher(r, "loop_matcher/", o.loop_matcher);
+  ReadMatcher(r, "tracking_matcher/", o.tracking_matcher);
+  EXPLORE_READ(r, "pose_graph/", o.pose_graph, max_iterations);
+  EXPLORE_READ(r, "pose_graph/", o.pose_graph, loop_huber_scale);
+  EXPLORE_READ(r, "pose_graph/", o.pose_graph, function_tolerance);
+  EXPLORE_READ(r, "mapper/", o.mapper, hit_log_odds);
+  EXPLORE_READ(r, "mapper/", o.mapper, miss_log_odds);
+  EXPLORE_READ(r, "mapper/", o.mapper, min_log_odds);
+  EXPLORE_READ(r, "mapper/", o.mapper, max_log_odds);
+  EXPLORE_READ(r, "mapper/", o.mapper, free_log_odds_threshold);
+  EXPLORE_READ(r, "mapper/", o.mapper, padding_m);
+  EXPLORE_READ(r, "", o, min_scan_points);
+  EXPLORE_READ(r, "", o, scan_buffer_distance_m);
+  EXPLORE_READ(r, "", o, scan_buffer_size);
+  EXPLORE_READ(r, "", o, track_scans);
+  EXPLORE_READ(r, "", o, min_tracking_response);
+  EXPLORE_READ(r, "", o, min_sequential_response);
+  EXPLORE_READ(r, "", o, odometry_translation_stddev_m);
+  EXPLORE_READ(r, "", o, odometry_rotation_stddev_rad);
+  EXPLORE_READ(r, "", o, link_near_chains);
+  EXPLORE_READ(r, "", o, link_max_distance_m);
+  EXPLORE_READ(r, "", o, link_min_response);
+  EXPLORE_READ(r, "", o, link_min_chain_size);
+  EXPLORE_READ(r, "", o, close_loops);
+  EXPLORE_READ(r, "", o, loop_search_max_distance_m);
+  EXPLORE_READ(r, "", o, loop_min_chain_size);
+  EXPLORE_READ(r, "", o, loop_min_response_coarse);
+  EXPLORE_READ(r, "", o, loop_max_position_stddev_coarse_m);
+  EXPLORE_READ(r, "", o, loop_min_response_fine);
+  return o;
+}
+
+class SlamNode {
+ public:
+  SlamNode() : pnh_("~"), tf_listener_(tf_buffer_) {
+    ParamReader reader(pnh_);
+    options_ = ReadSlamOptions(reader);
+    reader.Read("map_update_interval_s", &map_update_interval_s_);
+    reader.Read("map_resolution_m", &map_resolution_m_);
+    reader.Read("transform_publish_period_s", &tf_period_s_);
+    reader.Read("tf_timeout_s", &tf_timeout_s_);
+    reader.Read("frames/map", &map_frame_);
+    reader.Read("frames/odom", &odom_frame_);
+    reader.Read("frames/base", &base_frame_);
+    const std::vector<std::string> unused = reader.Unused();
+    if (!unused.empty()) {
+      std::string list;
+      for (const auto& u : unused) list += " " + u;
+      throw std::runtime_error("unknown parameters (see config/slam.yaml):" + list);
+    }
+    slam_ = std::make_unique<slam::Slam>(options_);
+
+    map_pub_ = nh_.advertise<nav_msgs::OccupancyGrid>("map", 1, true);
+    pose_pub_ = pnh_.advertise<geometry_msgs::PoseStamped>("pose", 10);
+    graph_pub_ = pnh_.advertise<visualization_msgs::MarkerArray>("graph", 1, true);
+    ack_pub_ = pnh_.advertise<std_msgs::Header>("scan_ack", 10);
+    scan_sub_ = nh_.subscribe("scan", 10, &SlamNode::OnScan, this);
+    reset_srv_ = pnh_.advertiseService("reset", &SlamNode::OnReset, this);
+    if (tf_period_s_ > 0.0) {
+      tf_timer_ = nh_.createTimer(ros::Duration(tf_period_s_), [this](const ros::TimerEvent&) {
+        std::lock_guard<std::mutex> lock(mutex_);
+        if (has_scan_) PublishTransform(ros::Time::now());
+      });
+    }
+    ROS_INFO("explore_slam: map every %.1f s at %.3f m", map_update_interval_s_,
+             map_resolution_m_);
+  }
+
+ private:
+  void OnScan(const sensor_msgs::LaserScan::ConstPtr& msg) {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      ProcessScan(*msg);
+    }
+    std_msgs::Header ack;  // lockstep: this scan is done
+    ack.stamp = msg->header.stamp;
+    ack_pub_.publish(ack);
+  }
+
+  void ProcessScan(const sensor_msgs::LaserScan& msg) {
+    const ros::Time stamp = msg.header.stamp;
+    if (has_scan_ && stamp < last_stamp_) {
+      ROS_WARN("explore_slam: time moved back %.3f s (a reset or a replayed bag): starting over",
+               (last_stamp_ - stamp).toSec());
+      ResetLocked();
+    }
+    if (!has_sensor_pose_) {
+      try {
+        const auto tf = tf_buffer_.lookupTransform(base_frame_, msg.header.frame_id, stamp,
+                                                   ros::Duration(tf_timeout_s_));
+        options_.sensor_pose = {tf.transform.translation.x, tf.transform.translation.y,
+                                YawOf(tf.transform.rotation)};
+        slam_ = std::make_unique<slam::Slam>(options_);
+        has_sensor_pose_ = true;
+      } catch (const tf2::TransformException& e) {
+        ROS_WARN_THROTTLE(5.0, "explore_slam: no transform %s -> %s yet: %s", base_frame_.c_str(),
+                          msg.header.frame_id.c_str(), e.what());
+        return;
+      }
+    }
+    Pose2 odom;
+    try {
+      const auto tf = tf_buffer_.lookupTransform(odom_frame_, base_frame_, stamp,
+                                                 ros::Duration(tf_timeout_s_));
+      odom = {tf.transform.translation.x, tf.transform.translation.y, YawOf(tf.transform.rotation)};
+    } catch (const tf2::TransformException& e) {
+      ROS_WARN_THROTTLE(5.0, "explore_slam: no odometry %s -> %s at the scan: %s",
+                        odom_frame_.c_str(), base_frame_.c_str(), e.what());
+      return;
+    }
+    const bool keyframe =
+        slam_->AddScan(stamp.toSec(), odom, msg.ranges, msg.angle_min, msg.angle_increment,
+                       msg.range_min, msg.range_max);
+    has_scan_ = true;
+    last_stamp_ = stamp;
+    dirty_ = dirty_ || keyframe;
+    PublishTransform(stamp);
+    geometry_msgs::PoseStamped pose;
+    pose.header.stamp = stamp;
+    pose.header.frame_id = map_frame_;
+    const Pose2 p = slam_->CurrentPose();
+    pose.pose.position.x = p.x;
+    pose.pose.position.y = p.y;
+    pose.pose.orientation = QuaternionOf(p.yaw);
+    pose_pub_.publish(pose);
+    if (dirty_ && (last_map_.isZero() || (stamp - last_map_).toSec() >= map_update_interval_s_)) {
+      PublishMap(stamp);
+    }
+  }
+
+  void PublishTransform(const ros::Time& stamp) {
+    const Pose2 m = slam_->MapToOdom();
+    geometry_msgs::TransformStamped tf;
+    tf.header.stamp = stamp;
+    tf.header.frame_id = map_frame_;
+    tf.child_frame_id = odom_frame_;
+    tf.transform.translation.x = m.x;
+    tf.transform.translation.y = m.y;
+    tf.transform.rotation = QuaternionOf(m.yaw);
+    tf_broadcaster_.sendTransform(tf);
+  }
+
+  void PublishMap(const ros::Time& stamp) {
+    const grid::GridMap map = slam_->BuildMap(map_resolution_m_);
+    nav_msgs::OccupancyGrid grid;
+    grid.header.stamp = stamp;
+    grid.header.frame_id = map_frame_;
+    grid.info.map_load_time = stamp;
+    grid.info.resolution = static_cast<float>(map.resolution_m);
+    grid.info.width = map.width;
+    grid.info.height = map.height;
+    grid.info.origin.position.x = map.origin_x_m;
+    grid.info.origin.position.y = map.origin_y_m;
+    grid.info.origin.orientation.w = 1.0;
+    grid.data = map.cells;
+    map_pub_.publish(grid);
+    last_map_ = stamp;
+    dirty_ = false;
+    if (graph_pub_.getNumSubscribers() > 0) PublishGraph(stamp);
+  }
+
+  void PublishGraph(const ros::Time& stamp) {
+    const std::vector<Pose2> poses = slam_->KeyframePoses();
+    visualization_msgs::MarkerArray markers;
+    visualization_msgs::Marker nodes, edges, loops;
+    for (auto* m : {&nodes, &edges, &loops}) {
+      m->header.stamp = stamp;
+      m->header.frame_id = map_frame_;
+      m->ns = "pose_graph";
+      m->pose.orientation.w = 1.0;
+      m->color.a = 1.0;
+    }
+    nodes.id = 0;
+    nodes.type = visualization_msgs::Marker::SPHERE_LIST;
+    nodes.scale.x = nodes.scale.y = nodes.scale.z = 0.05;
+    nodes.color.b = 1.0;
+    edges.id = 1;
+    loops.id = 2;
+    edges.type = loops.type = visualization_msgs::Marker::LINE_LIST;
+    edges.scale.x = 0.01;
+    loops.scale.x = 0.02;
+    edges.color.r = edges.color.g = edges.color.b = 0.6;
+    loops.color.r = 1.0;
+    auto point = [](const Pose2& p) {
+      geometry_msgs::Point q;
+      q.x = p.x;
+      q.y = p.y;
+      return q;
+    };
+    for (const Pose2& p : poses) nodes.points.push_back(point(p));
+    for (const auto& e : slam_->graph().edges()) {
+      if (e.from >= static_cast<int>(poses.size()) || e.to >= static_cast<int>(poses.size())) continue;
+      auto& m = e.type == slam::EdgeType::kSequential ? edges : loops;
+      m.points.push_back(point(poses[e.from]));
+      m.points.push_back(point(poses[e.to]));
+    }
+    markers.markers = {nodes, edges, loops};
+    graph_pub_.publish(markers);
+  }
+
+  void ResetLocked() {
+    slam_->Reset();
+    has_scan_ = false;
+    dirty_ = false;
+    last_map_ = ros::Time();
+    last_stamp_ = ros::Time();
+  }
+
+  bool OnReset(std_srvs::Empty::Request&, std_srvs::Empty::Response&) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    ResetLocked();
+    ROS_INFO("explore_slam: reset");
+    return true;
+  }
+
+  ros::NodeHandle nh_, pnh_;
+  tf2_ros::Buffer tf_buffer_;
+  tf2_ros::TransformListener tf_listener_;
+  tf2_ros::TransformBroadcaster tf_broadcaster_;
+  slam::SlamOptions options_;
+  std::unique_ptr<slam::Slam> slam_;
+  std::mutex mutex_;
+  ros::Publisher map_pub_, pose_pub_, graph_pub_, ack_pub_;
+  ros::Subscriber scan_sub_;
+  ros::ServiceServer reset_srv_;
+  ros::Timer tf_timer_;
+  double map_update_interval_s_ = 1.0;
+  double map_resolution_m_ = 0.05;
+  double tf_period_s_ = 0.05;
+  double tf_timeout_s_ = 0.2;
+  std::string map_frame_ = "map", odom_frame_ = "odom", base_frame_ = "base_link";
+  bool has_sensor_pose_ = false, has_scan_ = false, dirty_ = false;
+  ros::Time last_stamp_, last_map_;
+};
+
+}  // namespace
+}  // namespace explore
+
+int main(int argc, char** argv) {
+  ros::init(argc, argv, "explore_slam");
+  try {
+    explore::SlamNode node;
+    ros::spin();
+  } catch (const std::exception& e) {
+    ROS_FATAL("explore_slam: %s", e.what());
+    return 1;
+  }
+  return 0;
+}

@@ -2,4 +2,4 @@
 from catkin_pkg.python_setup import generate_distutils_setup
 from setuptools import setup
 
-setup(**generate_distutils_setup(packages=["explore", "explore.tools"], package_dir={"": "src"}))
+setup(**generate_distutils_setup(packages=["explore", "explore.decision", "explore.tools"], package_dir={"": "src"}))

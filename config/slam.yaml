@@ -96,7 +96,6 @@ mapper:                           # occupancy grid by log-odds ray casting
 map_update_interval_s: 1.0        # /map is rebuilt at most this often, and only after new keyframes [s]
 map_resolution_m: 0.05            # /map cell size [m]
 transform_publish_period_s: 0.05  # tf map->odom is also republished this often; 0 = only per scan [s]
-tf_timeout_s: 0.2                 # wait this long for tf at a scan's stamp before skipping it [s]
 frames:
   map: map
   odom: odom

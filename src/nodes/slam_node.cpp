@@ -1,12 +1,14 @@
 // explore_slam: the ROS bridge of the SLAM core (src/slam): /scan and tf odom->base_link in,
 // /map, tf map->odom, ~pose and ~graph out. All mapping lives in the core.
 #include <geometry_msgs/PoseStamped.h>
+#include <message_filters/subscriber.h>
 #include <nav_msgs/OccupancyGrid.h>
 #include <ros/ros.h>
 #include <sensor_msgs/LaserScan.h>
 #include <std_msgs/Header.h>
 #include <std_srvs/Empty.h>
 #include <tf2_ros/buffer.h>
+#include <tf2_ros/message_filter.h>
 #include <tf2_ros/transform_broadcaster.h>
 #include <tf2_ros/transform_listener.h>
 #include <visualization_msgs/MarkerArray.h>
@@ -134,7 +136,6 @@ class SlamNode {
     reader.Read("map_update_interval_s", &map_update_interval_s_);
     reader.Read("map_resolution_m", &map_resolution_m_);
     reader.Read("transform_publish_period_s", &tf_period_s_);
-    reader.Read("tf_timeout_s", &tf_timeout_s_);
     reader.Read("frames/map", &map_frame_);
     reader.Read("frames/odom", &odom_frame_);
     reader.Read("frames/base", &base_frame_);
@@ -150,7 +151,19 @@ class SlamNode {
     pose_pub_ = pnh_.advertise<geometry_msgs::PoseStamped>("pose", 10);
     graph_pub_ = pnh_.advertise<visualization_msgs::MarkerArray>("graph", 1, true);
     ack_pub_ = pnh_.advertise<std_msgs::Header>("scan_ack", 10);
-    scan_sub_ = nh_.subscribe("scan", 10, &SlamNode::OnScan, this);
+    // Scans wait in a tf message filter until odom -> laser is known at their stamp: blocking
+    // on tf with a timeout would deadlock a lockstep simulator, whose clock waits for our ack.
+    scan_sub_.subscribe(nh_, "scan", 10);
+    scan_filter_ = std::make_unique<tf2_ros::MessageFilter<sensor_msgs::LaserScan>>(
+        scan_sub_, tf_buffer_, odom_frame_, 20, nh_);
+    scan_filter_->registerCallback(&SlamNode::OnScan, this);
+    scan_filter_->registerFailureCallback(
+        [this](const sensor_msgs::LaserScan::ConstPtr& msg,
+               tf2_ros::filter_failure_reasons::FilterFailureReason) {
+          ROS_WARN_THROTTLE(5.0, "explore_slam: no tf %s -> %s for a scan; skipped",
+                            odom_frame_.c_str(), msg->header.frame_id.c_str());
+          Ack(msg->header.stamp);
+        });
     reset_srv_ = pnh_.advertiseService("reset", &SlamNode::OnReset, this);
     if (tf_period_s_ > 0.0) {
       tf_timer_ = nh_.createTimer(ros::Duration(tf_period_s_), [this](const ros::TimerEvent&) {
@@ -168,8 +181,13 @@ class SlamNode {
       std::lock_guard<std::mutex> lock(mutex_);
       ProcessScan(*msg);
     }
-    std_msgs::Header ack;  // lockstep: this scan is done
-    ack.stamp = msg->header.stamp;
+    Ack(msg->header.stamp);
+  }
+
+  // Lockstep: this scan is done.
+  void Ack(const ros::Time& stamp) {
+    std_msgs::Header ack;
+    ack.stamp = stamp;
     ack_pub_.publish(ack);
   }
 
@@ -182,8 +200,7 @@ class SlamNode {
     }
     if (!has_sensor_pose_) {
       try {
-        const auto tf = tf_buffer_.lookupTransform(base_frame_, msg.header.frame_id, stamp,
-                                                   ros::Duration(tf_timeout_s_));
+        const auto tf = tf_buffer_.lookupTransform(base_frame_, msg.header.frame_id, stamp);
         options_.sensor_pose = {tf.transform.translation.x, tf.transform.translation.y,
                                 YawOf(tf.transform.rotation)};
         slam_ = std::make_unique<slam::Slam>(options_);
@@ -196,8 +213,7 @@ class SlamNode {
     }
     Pose2 odom;
     try {
-      const auto tf = tf_buffer_.lookupTransform(odom_frame_, base_frame_, stamp,
-                                                 ros::Duration(tf_timeout_s_));
+      const auto tf = tf_buffer_.lookupTransform(odom_frame_, base_frame_, stamp);
       odom = {tf.transform.translation.x, tf.transform.translation.y, YawOf(tf.transform.rotation)};
     } catch (const tf2::TransformException& e) {
       ROS_WARN_THROTTLE(5.0, "explore_slam: no odometry %s -> %s at the scan: %s",
@@ -317,13 +333,13 @@ class SlamNode {
   std::unique_ptr<slam::Slam> slam_;
   std::mutex mutex_;
   ros::Publisher map_pub_, pose_pub_, graph_pub_, ack_pub_;
-  ros::Subscriber scan_sub_;
+  message_filters::Subscriber<sensor_msgs::LaserScan> scan_sub_;
+  std::unique_ptr<tf2_ros::MessageFilter<sensor_msgs::LaserScan>> scan_filter_;
   ros::ServiceServer reset_srv_;
   ros::Timer tf_timer_;
   double map_update_interval_s_ = 1.0;
   double map_resolution_m_ = 0.05;
   double tf_period_s_ = 0.05;
-  double tf_timeout_s_ = 0.2;
   std::string map_frame_ = "map", odom_frame_ = "odom", base_frame_ = "base_link";
   bool has_sensor_pose_ = false, has_scan_ = false, dirty_ = false;
   ros::Time last_stamp_, last_map_;

@@ -11,6 +11,8 @@ Each benchmark prints human-readable lines and adds one entry to the JSON docume
          corner cutting) corner to corner on a 1000 x 1000 grid with 20% random obstacles and a
          400 x 400 maze; cost checked against a Dijkstra reference with our step rules.
   teb:   milliseconds per TEB control cycle (3 m horizon) while driving among obstacles.
+  per:   our prioritized replay against cpprb: capacity 100k, batch 32, (3, 64, 64) uint8
+         states, one sample + priority update per op.
 Ratios, not absolute times, are the figures to compare across machines.
 """
 
@@ -34,6 +36,7 @@ from typing import Any
 import numpy as np
 
 from explore import _core, config
+from explore.tools.bench_per import bench_per
 
 Result = dict[str, Any]
 
@@ -443,6 +446,7 @@ BENCHMARKS: dict[str, Callable[[bool], Result]] = {
     "sim": bench_sim,
     "astar": bench_astar,
     "teb": bench_teb,
+    "per": bench_per,
 }
 
 

@@ -324,7 +324,6 @@ SLAM_NODE_ONLY_KEYS = {
     "map_update_interval_s",
     "map_resolution_m",
     "transform_publish_period_s",
-    "tf_timeout_s",
     "frames",
 }
 

@@ -1,0 +1,114 @@
+"""Checkpoints: a torch file of the agent's state_dict plus a JSON sidecar of metadata.
+
+    save_checkpoint(path, agent, extra)  -> path (e.g. run/checkpoint.pt, and run/checkpoint.json)
+    load_checkpoint(path, agent)         -> the metadata; the agent continues exactly
+
+Writing is atomic and checked: the file goes to a temporary name in the same folder, is
+flushed to disk, read back with weights_only=True, and only then renamed over the old one, so
+a crash or a bad write never replaces a good checkpoint. The metadata is inside the torch file
+too (the sidecar is for people and tools; a crash between the two renames leaves it stale).
+Loading uses weights_only=True and refuses, with CheckpointError naming the file, a file it
+cannot read and one made for another network, action count, input shape or configuration.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any, BinaryIO
+
+import torch
+
+from explore.decision.agent import D3QNAgent
+
+FORMAT = 1
+
+
+class CheckpointError(ValueError):
+    pass
+
+
+def metadata(agent: D3QNAgent) -> dict[str, Any]:
+    return {
+        "format": FORMAT,
+        "network": agent.cfg.network,
+        "n_actions": agent.n_actions,
+        "in_shape": list(agent.in_shape),
+        "config": agent.cfg.to_dict(),
+        "seed": agent.seed,
+        "steps": agent.steps,
+        "learn_steps": agent.learn_steps,
+    }
+
+
+def _write_atomic(path: Path, write: Callable[[BinaryIO], Any], check: Callable | None) -> None:
+    """write(f) to a temporary file beside path, fsync, check(tmp), then rename over path."""
+    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
+    try:
+        with open(tmp, "wb") as f:
+            write(f)
+            f.flush()
+            os.fsync(f.fileno())
+        if check is not None:
+            check(tmp)
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
+
+
+def _check_readable(tmp: Path) -> None:
+    try:
+        torch.load(tmp, weights_only=True)
+    except Exception as e:
+        raise CheckpointError(f"{tmp}: written checkpoint does not read back ({e})") from e
+
+
+def save_checkpoint(
+    path: Path | str, agent: D3QNAgent, extra: dict[str, Any] | None = None
+) -> Path:
+    """Write path (torch) and path.with_suffix('.json'); extra goes into the metadata."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    meta = metadata(agent) | {"saved_unix_s": time.time()} | (extra or {})
+    payload = {"meta": json.dumps(meta), "agent": agent.state_dict()}
+    _write_atomic(path, lambda f: torch.save(payload, f), _check_readable)
+    text = (json.dumps(meta, indent=2) + "\n").encode()
+    _write_atomic(path.with_suffix(".json"), lambda f: f.write(text), None)
+    return path
+
+
+def _differences(saved: Any, current: Any, prefix: str = "") -> list[str]:
+    if isinstance(saved, dict) and isinstance(current, dict):
+        out = []
+        for k in sorted(set(saved) | set(current), key=str):
+            out += _differences(saved.get(k), current.get(k), f"{prefix}{k}.")
+        return out
+    return [] if saved == current else [f"{prefix[:-1]}: saved {saved!r}, now {current!r}"]
+
+
+def load_checkpoint(path: Path | str, agent: D3QNAgent) -> dict[str, Any]:
+    """Restore agent from path; CheckpointError (naming the file) if unreadable or mismatched."""
+    path = Path(path)
+    try:
+        payload = torch.load(path, weights_only=True)
+        meta = json.loads(payload["meta"])
+        state = payload["agent"]
+    except Exception as e:  # any failure to read means the file is not a usable checkpoint
+        raise CheckpointError(f"{path}: not a readable checkpoint ({type(e).__name__}: {e})") from e
+    if meta.get("format") != FORMAT:
+        raise CheckpointError(f"{path}: checkpoint format {meta.get('format')}, expected {FORMAT}")
+    now = metadata(agent)
+    diffs = _differences(
+        {k: meta.get(k) for k in ("network", "n_actions", "in_shape", "config")},
+        {k: now[k] for k in ("network", "n_actions", "in_shape", "config")},
+    )
+    if diffs:
+        raise CheckpointError(f"{path}: checkpoint does not match this agent: " + "; ".join(diffs))
+    try:
+        agent.load_state_dict(state)
+    except Exception as e:
+        raise CheckpointError(f"{path}: checkpoint state does not load ({e})") from e
+    return meta

@@ -1,0 +1,120 @@
+"""Q-networks: a feature extractor and a dueling head (thesis 3.3.4, tables 3.2-3.3, 4.4.3).
+
+Input: uint8 [B, C, H, W] (the state image), scaled to [0, 1] inside. Output: Q [B, N_A] =
+V + A - mean_a A (dueling aggregation, per sample, over actions).
+
+- thesis_cnn: table 3.2 (5x5 conv 32 and 64, stride 1, SAME, each followed by ReLU and 2x2
+  max-pool) and table 3.3 (FC 64 (H/4) (W/4) -> 512 -> 256, then V 256 -> 1 and A 256 -> N_A;
+  the thesis's 4 l_w l_h / T^2 input dimension is exactly 64 channels at a quarter of each side).
+- resnet: a residual extractor (thesis 4.4.3 deepens the convolutions with ResNet blocks), the
+  IMPALA-CNN layout (Espeholt et al. 2018) that is standard for RL from images: three stages of
+  conv 3x3 + max-pool 3x3/2 + two residual blocks, 32, 64 and 64 channels, no normalisation (batch
+  statistics would differ between the online and the target net), then the same FC head.
+Register more with @register("name").
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import torch
+from torch import nn
+
+NETWORKS: dict[str, Callable[[tuple[int, int, int], int], nn.Module]] = {}
+
+
+def register(name: str) -> Callable:
+    def deco(cls: Callable) -> Callable:
+        NETWORKS[name] = cls
+        return cls
+
+    return deco
+
+
+def make_network(name: str, in_shape: tuple[int, int, int], n_actions: int) -> nn.Module:
+    if name not in NETWORKS:
+        raise ValueError(f"network: unknown '{name}' (known: {', '.join(sorted(NETWORKS))})")
+    return NETWORKS[name](tuple(in_shape), n_actions)
+
+
+def dueling(value: torch.Tensor, advantage: torch.Tensor) -> torch.Tensor:
+    """Q = V + A - mean over actions of A, per sample ([B, 1], [B, N_A] -> [B, N_A])."""
+    return value + advantage - advantage.mean(dim=1, keepdim=True)
+
+
+class DuelingHead(nn.Module):
+    """FC 512 -> 256 (table 3.3), then V (256 -> 1) and A (256 -> N_A)."""
+
+    def __init__(self, n_features: int, n_actions: int) -> None:
+        super().__init__()
+        self.body = nn.Sequential(
+            nn.Linear(n_features, 512), nn.ReLU(), nn.Linear(512, 256), nn.ReLU()
+        )
+        self.value = nn.Linear(256, 1)
+        self.advantage = nn.Linear(256, n_actions)
+
+    def forward(self, features: torch.Tensor) -> torch.Tensor:
+        h = self.body(features)
+        return dueling(self.value(h), self.advantage(h))
+
+
+def _as_input(x: torch.Tensor) -> torch.Tensor:
+    return x.float() / 255.0 if x.dtype == torch.uint8 else x
+
+
+@register("thesis_cnn")
+class ThesisCNN(nn.Module):
+    def __init__(self, in_shape: tuple[int, int, int], n_actions: int) -> None:
+        super().__init__()
+        c, h, w = in_shape
+        self.features = nn.Sequential(
+            nn.Conv2d(c, 32, 5, stride=1, padding=2),
+            nn.ReLU(),
+            nn.MaxPool2d(2),
+            nn.Conv2d(32, 64, 5, stride=1, padding=2),
+            nn.ReLU(),
+            nn.MaxPool2d(2),
+            nn.Flatten(),
+        )
+        self.head = DuelingHead(64 * (h // 4) * (w // 4), n_actions)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return self.head(self.features(_as_input(x)))
+
+
+class _Residual(nn.Module):
+    def __init__(self, channels: int) -> None:
+        super().__init__()
+        self.conv0 = nn.Conv2d(channels, channels, 3, padding=1)
+        self.conv1 = nn.Conv2d(channels, channels, 3, padding=1)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return x + self.conv1(torch.relu(self.conv0(torch.relu(x))))
+
+
+@register("resnet")
+class ResNet(nn.Module):
+    def __init__(
+        self,
+        in_shape: tuple[int, int, int],
+        n_actions: int,
+        channels: tuple[int, ...] = (32, 64, 64),
+    ) -> None:
+        super().__init__()
+        c, h, w = in_shape
+        layers: list[nn.Module] = []
+        for out in channels:
+            layers += [
+                nn.Conv2d(c, out, 3, padding=1),
+                nn.MaxPool2d(3, stride=2, padding=1),
+                _Residual(out),
+                _Residual(out),
+            ]
+            c = out
+            h, w = (h + 1) // 2, (w + 1) // 2
+        layers += [nn.ReLU(), nn.Flatten()]
+        self.features = nn.Sequential(*layers)
+        self.head = DuelingHead(c * h * w, n_actions)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return self.head(self.features(_as_input(x)))

@@ -1,0 +1,115 @@
+"""Checkpoints: round trip, exact resume, refusal of corrupt or mismatched files, atomicity."""
+
+import json
+
+import numpy as np
+import pytest
+import torch
+
+from explore.decision import (
+    AgentConfig,
+    CheckpointError,
+    D3QNAgent,
+    load_checkpoint,
+    save_checkpoint,
+)
+from explore.decision import checkpoint as ckpt
+
+torch.set_num_threads(1)
+SHAPE = (3, 16, 16)
+
+
+def cfg() -> AgentConfig:
+    c = AgentConfig()
+    c.state.input_size_px = 16
+    c.learner.learning_starts = 8
+    c.learner.batch_size = 8
+    c.learner.update_steps = 5
+    return c
+
+
+def trained(seed: int = 3, steps: int = 20) -> tuple[D3QNAgent, np.random.Generator]:
+    agent = D3QNAgent(cfg(), 5, SHAPE, seed=seed)
+    env = np.random.default_rng(seed)
+    s = env.integers(0, 256, SHAPE, dtype=np.uint8)
+    for t in range(steps):
+        a = agent.act(s)
+        s2 = env.integers(0, 256, SHAPE, dtype=np.uint8)
+        agent.store(s, a, float(env.normal()), s2, terminated=t % 7 == 6, truncated=False)
+        agent.learn()
+        s = s2
+    return agent, env
+
+
+def continue_run(agent: D3QNAgent, env: np.random.Generator, steps: int = 6) -> list:
+    out = []
+    s = env.integers(0, 256, SHAPE, dtype=np.uint8)
+    for _ in range(steps):
+        a = agent.act(s)
+        s2 = env.integers(0, 256, SHAPE, dtype=np.uint8)
+        agent.store(s, a, 0.5, s2, terminated=False, truncated=False)
+        out.append((a, agent.learn()["loss"], float(np.random.random()), float(torch.rand(1))))
+        s = s2
+    return out
+
+
+def test_resume_continues_exactly(tmp_path):
+    agent, env = trained()
+    path = save_checkpoint(tmp_path / "checkpoint.pt", agent, {"episode": 4})
+    env_state = env.bit_generator.state
+    expected = continue_run(agent, env)
+
+    resumed = D3QNAgent(cfg(), 5, SHAPE, seed=99)  # a different seed: the checkpoint wins
+    meta = load_checkpoint(path, resumed)
+    assert meta["episode"] == 4 and meta["steps"] == 20
+    assert json.loads((tmp_path / "checkpoint.json").read_text())["steps"] == 20
+    env.bit_generator.state = env_state
+    assert continue_run(resumed, env) == expected
+
+
+@pytest.mark.parametrize("damage", ["garbage", "truncated", "empty"])
+def test_a_corrupt_checkpoint_is_refused_naming_the_file(tmp_path, damage):
+    agent, _ = trained(steps=10)
+    path = save_checkpoint(tmp_path / "c.pt", agent)
+    data = path.read_bytes()
+    path.write_bytes(
+        {"garbage": b"not a checkpoint", "truncated": data[: len(data) // 2]}.get(damage, b"")
+    )
+    with pytest.raises(CheckpointError, match=str(path)):
+        load_checkpoint(path, D3QNAgent(cfg(), 5, SHAPE))
+
+
+def test_a_mismatched_checkpoint_is_refused_with_the_differences(tmp_path):
+    agent, _ = trained(steps=10)
+    path = save_checkpoint(tmp_path / "c.pt", agent)
+    with pytest.raises(CheckpointError, match="n_actions: saved 5, now 6"):
+        load_checkpoint(path, D3QNAgent(cfg(), 6, SHAPE))
+    other = cfg()
+    other.network = "resnet"
+    with pytest.raises(CheckpointError, match="network: saved 'thesis_cnn', now 'resnet'"):
+        load_checkpoint(path, D3QNAgent(other, 5, SHAPE))
+    other = cfg()
+    other.learner.gamma = 0.99
+    with pytest.raises(CheckpointError, match=r"config.learner.gamma: saved 0.9, now 0.99"):
+        load_checkpoint(path, D3QNAgent(other, 5, SHAPE))
+
+
+def test_a_failed_save_leaves_the_good_checkpoint_in_place(tmp_path, monkeypatch):
+    agent, _ = trained(steps=10)
+    path = save_checkpoint(tmp_path / "c.pt", agent)
+    good = path.read_bytes()
+
+    def broken_save(obj, f):
+        f.write(b"half a checkpoint")
+        raise OSError("disk full")
+
+    monkeypatch.setattr(ckpt.torch, "save", broken_save)
+    with pytest.raises(OSError, match="disk full"):
+        save_checkpoint(path, agent)
+    assert path.read_bytes() == good
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["c.json", "c.pt"]  # no temp left
+
+    monkeypatch.setattr(ckpt.torch, "save", lambda obj, f: f.write(b"unreadable"))
+    with pytest.raises(CheckpointError, match="does not read back"):
+        save_checkpoint(path, agent)
+    assert path.read_bytes() == good

@@ -94,3 +94,12 @@ def test_core_arrays_have_real_strides() -> None:
     assert fan.strides == (4,)
     expected = [1.0 / math.cos(-0.5 + 0.1 * i) for i in range(8)]
     np.testing.assert_allclose(fan, expected, rtol=1e-6)
+
+
+def test_poses_are_copies_not_views() -> None:
+    sim = config.make_simulator("simple")
+    start = sim.ground_truth
+    x0 = start.x
+    drive(sim, (0.5, 0.0, 0.0), 80)
+    assert start.x == x0  # the variable kept the start; the robot moved on
+    assert sim.ground_truth.x != x0

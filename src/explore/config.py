@@ -43,13 +43,15 @@ def read_yaml(path: Path) -> dict[str, Any]:
     return doc
 
 
-def _assign(target: Any, values: dict[str, Any], where: str) -> None:
+def assign_fields(target: Any, values: dict[str, Any], where: str) -> None:
+    """Sets the fields of a bound option struct from a YAML mapping (nested structs recurse);
+    a key the struct lacks is an error naming where it came from."""
     for key, value in values.items():
         if not hasattr(target, key):
             raise ValueError(f"{where}: unknown key '{key}'")
         current = getattr(target, key)
         if isinstance(value, dict):
-            _assign(current, value, f"{where}.{key}")
+            assign_fields(current, value, f"{where}.{key}")
             setattr(target, key, current)
         else:
             setattr(target, key, type(current)(value))
@@ -59,7 +61,7 @@ def load_robot_model(path: Path = CONFIG_DIR / "robot.yaml") -> _core.RobotModel
     """The robot's footprint and lidar from config/robot.yaml."""
     doc = {k: v for k, v in read_yaml(path).items() if k not in _URDF_ONLY_KEYS}
     model = _core.RobotModel()
-    _assign(model, doc, str(path))
+    assign_fields(model, doc, str(path))
     return model
 
 
@@ -73,7 +75,7 @@ def load_simulator_options(
     options.robot = load_robot_model(robot_yaml)
     doc = {k: v for k, v in read_yaml(sim_yaml).items() if k not in _NODE_ONLY_KEYS}
     doc.update(overrides)
-    _assign(options, doc, str(sim_yaml))
+    assign_fields(options, doc, str(sim_yaml))
     return options
 
 

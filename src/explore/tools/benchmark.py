@@ -11,6 +11,7 @@ Each benchmark prints human-readable lines and adds one entry to the JSON docume
          corner cutting) corner to corner on a 1000 x 1000 grid with 20% random obstacles and a
          400 x 400 maze; cost checked against a Dijkstra reference with our step rules.
   teb:   milliseconds per TEB control cycle (3 m horizon) while driving among obstacles.
+  slam:  SLAM core scans per second on simulator scans and on the Intel lab log.
   per:   our prioritized replay against cpprb: capacity 100k, batch 32, (3, 64, 64) uint8
          states, one sample + priority update per op.
 Ratios, not absolute times, are the figures to compare across machines.
@@ -441,12 +442,66 @@ def bench_teb(quick: bool) -> Result:
     return res
 
 
+def bench_slam(quick: bool) -> Result:
+    """SLAM core throughput: scans per second on 720-beam simulator scans (the robot driving
+    the complex world) and, when the anchors are there, on the Intel lab log."""
+    from explore.tools import slam_eval
+
+    sim = config.make_simulator("complex", seed=0)
+    lidar = config.load_robot_model().lidar
+    scans, odoms, stamps = [], [], []
+    for k in range(240 if quick else 960):  # 30 or 120 s at 8 Hz
+        sim.set_command(_drive_pattern(k * sim.steps_per_scan // 2))
+        sim.step_to_next_scan()
+        scans.append(sim.scan_ranges.copy())
+        o = sim.odom_pose
+        odoms.append(_core.Pose2(o.x, o.y, o.yaw))
+        stamps.append(sim.scan_stamp_s)
+    options = slam_eval.load_slam_options()
+    options.sensor_pose = _core.Pose2(lidar.mount_x_m, lidar.mount_y_m, lidar.mount_yaw_rad)
+    slam = _core.slam.Slam(options)
+    t0 = time.perf_counter()
+    for stamp, odom, ranges in zip(stamps, odoms, scans, strict=True):
+        slam.add_scan(
+            stamp,
+            odom,
+            ranges,
+            lidar.angle_min(),
+            lidar.angle_increment(),
+            lidar.min_range_m,
+            lidar.max_range_m,
+        )
+    wall = time.perf_counter() - t0
+    res: Result = {
+        "sim_scans_per_s": len(scans) / wall,
+        "sim_realtime_factor": (stamps[-1] - stamps[0]) / wall,
+        "sim_keyframes": len(slam.keyframe_poses()),
+    }
+    print(
+        f"slam: {res['sim_scans_per_s']:.0f} scans/s on 720-beam simulator scans"
+        f" ({res['sim_realtime_factor']:.0f}x real time, {res['sim_keyframes']} keyframes)"
+    )
+    intel = config.PACKAGE_DIR.parent / "shared" / "anchors" / "slam" / "intel.orig.bag"
+    if intel.exists():
+        log = slam_eval.read_bag(intel, max_scans=1500 if quick else 5000)
+        out = slam_eval.run_slam(log, slam_eval.load_slam_options(), quiet=True)
+        res["intel_scans"] = len(log.stamps_s)
+        res["intel_scans_per_s"] = len(log.stamps_s) / out["wall_s"]
+        res["intel_realtime_factor"] = log.data_s / out["wall_s"]
+        print(
+            f"slam: {res['intel_scans_per_s']:.0f} scans/s on the first {len(log.stamps_s)}"
+            f" Intel scans ({res['intel_realtime_factor']:.0f}x real time)"
+        )
+    return res
+
+
 BENCHMARKS: dict[str, Callable[[bool], Result]] = {
     "lidar": bench_lidar,
     "sim": bench_sim,
     "astar": bench_astar,
     "teb": bench_teb,
     "per": bench_per,
+    "slam": bench_slam,
 }
 
 

@@ -307,18 +307,6 @@ def read_bag(path: Path, max_scans: int | None = None, geometry: str = "carmen")
 # --- running the core -----------------------------------------------------------------------------
 
 
-def _assign(target: Any, values: dict[str, Any], where: str) -> None:
-    for key, value in values.items():
-        if not hasattr(target, key):
-            raise ValueError(f"{where}: unknown key '{key}'")
-        if isinstance(value, dict):
-            child = getattr(target, key)
-            _assign(child, value, f"{where}.{key}")
-            setattr(target, key, child)
-        else:
-            setattr(target, key, type(getattr(target, key))(value))
-
-
 # Keys of config/slam.yaml that only the explore_slam node reads.
 SLAM_NODE_ONLY_KEYS = {
     "map_update_interval_s",
@@ -332,7 +320,7 @@ def load_slam_options(path: Path = SLAM_YAML) -> Any:
     """SlamOptions from config/slam.yaml (keys equal the option fields; unknown keys are errors)."""
     options = _core.slam.SlamOptions()
     doc = {k: v for k, v in config.read_yaml(path).items() if k not in SLAM_NODE_ONLY_KEYS}
-    _assign(options, doc, str(path))
+    config.assign_fields(options, doc, str(path))
     return options
 
 
@@ -450,12 +438,16 @@ def build_parser() -> argparse.ArgumentParser:
         help="beam angles of bag scans: CARMEN's spacing (default) or the bag's angle_increment",
     )
     p.add_argument(
-        "--non-keyframe-poses", choices=("tracked", "nearest", "blend"), default="tracked",
+        "--non-keyframe-poses",
+        choices=("tracked", "nearest", "blend"),
+        default="tracked",
         help="poses of non-keyframe scans: the core's scan-tracked pose relative to the latest "
         "keyframe (default), or wheel odometry from the nearest keyframe / from both neighbours",
     )
     p.add_argument(
-        "--relations-frame", choices=("laser", "base"), default="laser",
+        "--relations-frame",
+        choices=("laser", "base"),
+        default="laser",
         help="frame whose poses the relations compare: the laser's (default; CARMEN's corrected "
         "laser poses, which the Freiburg relations were made from) or base_link",
     )

@@ -23,6 +23,12 @@ costmap:
   unknown_is_traversable: true
   unknown_cost: 20               # cost of an unknown cell [0, 252]
   unknown_padding_m: 2.0         # unknown space around /map, so goals just past a SLAM map plan [m]
+global_planner: astar          # astar (exact, default) | ompl (InformedRRT*, for comparison)
+ompl:
+  time_budget_s: 0.2             # planning time; the best path found is used [s]
+  range_m: 0.5                   # longest tree edge [m]
+  check_resolution_m: 0.025      # collision checks along edges [m]
+  max_cost: 200                  # costlier cells (of 252) count as obstacles
 astar:
   cost_factor: 3.0               # step cost = length * (1 + cost_factor * cell_cost / 252)
   start_escape_radius_m: 0.5     # a start in collision escapes to a free cell this close [m]

@@ -6,6 +6,7 @@
 
 #include "explore/nav/astar_planner.hpp"
 #include "explore/nav/costmap.hpp"
+#include "explore/nav/ompl_planner.hpp"
 #include "explore/nav/path_smoother.hpp"
 #include "explore/nav/teb/teb_planner.hpp"
 
@@ -83,6 +84,17 @@ void BindNav(py::module_& m) {
            py::call_guard<py::gil_scoped_release>())
       .def("plan_cells", &AStarPlanner::PlanCells, py::arg("costmap"), py::arg("start"),
            py::arg("goal"), py::call_guard<py::gil_scoped_release>());
+
+  py::class_<nav::OmplOptions>(m, "OmplOptions")
+      .def(py::init<>())
+      .def_readwrite("time_budget_s", &nav::OmplOptions::time_budget_s)
+      .def_readwrite("range_m", &nav::OmplOptions::range_m)
+      .def_readwrite("check_resolution_m", &nav::OmplOptions::check_resolution_m)
+      .def_readwrite("max_cost", &nav::OmplOptions::max_cost)
+      .def_readwrite("seed", &nav::OmplOptions::seed);
+  m.def("plan_with_ompl", &nav::PlanWithOmpl, py::arg("costmap"), py::arg("start_m"),
+        py::arg("goal_m"), py::arg("options") = nav::OmplOptions{},
+        py::call_guard<py::gil_scoped_release>());
 
   py::class_<nav::PathSmootherOptions>(m, "PathSmootherOptions")
       .def(py::init<>())

@@ -43,8 +43,7 @@ uint8_t MaxCostOnSegment(const Costmap& costmap, const Eigen::Vector2i& a,
 std::vector<Eigen::Vector2d> SmoothPath(const Costmap& costmap,
                                         const std::vector<Eigen::Vector2i>& cells,
                                         const PathSmootherOptions& options) {
-  std::vector<Eigen::Vector2d> out;
-  if (cells.empty()) return out;
+  if (cells.empty()) return {};
   auto centre = [&](const Eigen::Vector2i& c) {
     Eigen::Vector2d p;
     costmap.CellCenter(c.x(), c.y(), &p.x(), &p.y());
@@ -65,10 +64,19 @@ std::vector<Eigen::Vector2d> SmoothPath(const Costmap& costmap,
     keep.push_back(best);
     anchor = best;
   }
-  const double step = std::max(options.resample_step_m, 1e-3);
-  out.push_back(centre(cells[keep[0]]));
-  for (size_t k = 1; k < keep.size(); ++k) {
-    const Eigen::Vector2d a = centre(cells[keep[k - 1]]), b = centre(cells[keep[k]]);
+  std::vector<Eigen::Vector2d> corners;
+  for (size_t k : keep) corners.push_back(centre(cells[k]));
+  return ResamplePolyline(corners, options.resample_step_m);
+}
+
+std::vector<Eigen::Vector2d> ResamplePolyline(const std::vector<Eigen::Vector2d>& points,
+                                              double step_m) {
+  std::vector<Eigen::Vector2d> out;
+  if (points.empty()) return out;
+  const double step = std::max(step_m, 1e-3);
+  out.push_back(points.front());
+  for (size_t k = 1; k < points.size(); ++k) {
+    const Eigen::Vector2d a = points[k - 1], b = points[k];
     const int pieces = std::max(1, static_cast<int>(std::ceil((b - a).norm() / step)));
     for (int i = 1; i <= pieces; ++i) out.push_back(a + (b - a) * (static_cast<double>(i) / pieces));
   }

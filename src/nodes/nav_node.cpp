@@ -21,6 +21,7 @@
 
 #include "explore/nav/astar_planner.hpp"
 #include "explore/nav/costmap.hpp"
+#include "explore/nav/ompl_planner.hpp"
 #include "explore/nav/path_smoother.hpp"
 #include "explore/nav/teb/teb_planner.hpp"
 #include "explore/sim/robot_model.hpp"
@@ -129,6 +130,14 @@ class NavNode {
     astar_ = std::make_unique<nav::AStarPlanner>(ReadAStarOptions(pnh_));
     teb_ = std::make_unique<nav::teb::TebPlanner>(ReadTebOptions(pnh_, fp));
     pnh_.param("smoother/resample_step_m", smoother_.resample_step_m, smoother_.resample_step_m);
+    pnh_.param<std::string>("global_planner", global_planner_, "astar");
+    if (global_planner_ != "astar" && global_planner_ != "ompl") {
+      throw std::runtime_error("~global_planner must be astar or ompl, not " + global_planner_);
+    }
+    EXPLORE_PARAM(pnh_, "ompl/", ompl_, time_budget_s);
+    EXPLORE_PARAM(pnh_, "ompl/", ompl_, range_m);
+    EXPLORE_PARAM(pnh_, "ompl/", ompl_, check_resolution_m);
+    EXPLORE_PARAM(pnh_, "ompl/", ompl_, max_cost);
     pnh_.param("controller_frequency_hz", controller_hz_, 10.0);
     pnh_.param("control_on_scan", control_on_scan_, false);
     pnh_.param("replan_period_s", replan_period_s_, 1.0);
@@ -308,14 +317,18 @@ class NavNode {
   }
 
   bool Replan(const Pose2& robot, const ros::Time& now) {
-    const nav::PlanResult plan = astar_->Plan(*costmap_, {robot.x, robot.y},
-                                              {goal_->pose.x, goal_->pose.y});
+    const Eigen::Vector2d start(robot.x, robot.y), goal(goal_->pose.x, goal_->pose.y);
+    const nav::PlanResult plan = global_planner_ == "ompl"
+                                     ? nav::PlanWithOmpl(*costmap_, start, goal, ompl_)
+                                     : astar_->Plan(*costmap_, start, goal);
     goal_->last_plan = now;
     if (!plan.ok()) {
       Abort(nav::ToString(plan.status));
       return false;
     }
-    goal_->path = nav::SmoothPath(*costmap_, plan.cells, smoother_);
+    goal_->path = global_planner_ == "ompl"
+                      ? nav::ResamplePolyline(plan.path_m, smoother_.resample_step_m)
+                      : nav::SmoothPath(*costmap_, plan.cells, smoother_);
     if (plan.goal_moved && !goal_->path.empty()) {
       // The goal cell was blocked: aim for the reachable cell the planner chose instead.
       goal_->pose.x = goal_->path.back().x();
@@ -445,6 +458,8 @@ class NavNode {
   std::unique_ptr<nav::AStarPlanner> astar_;
   std::unique_ptr<nav::teb::TebPlanner> teb_;
   nav::PathSmootherOptions smoother_;
+  nav::OmplOptions ompl_;
+  std::string global_planner_ = "astar";
   ros::Publisher cmd_pub_, global_plan_pub_, local_plan_pub_, costmap_pub_, ack_pub_;
   ros::Subscriber map_sub_, scan_sub_, odom_sub_, bumper_sub_;
   ros::Timer timer_;

@@ -22,6 +22,10 @@ std::vector<Eigen::Vector2d> SmoothPath(const Costmap& costmap,
                                         const std::vector<Eigen::Vector2i>& cells,
                                         const PathSmootherOptions& options = {});
 
+/// The polyline through points (metres) resampled about step_m apart, ends kept.
+std::vector<Eigen::Vector2d> ResamplePolyline(const std::vector<Eigen::Vector2d>& points,
+                                              double step_m);
+
 /// The highest cost of the cells a straight segment between two cell centres touches, or
 /// Costmap::kLethal when it leaves the map.
 uint8_t MaxCostOnSegment(const Costmap& costmap, const Eigen::Vector2i& a, const Eigen::Vector2i& b);

@@ -11,6 +11,7 @@ Each benchmark prints human-readable lines and adds one entry to the JSON docume
          corner cutting) corner to corner on a 1000 x 1000 grid with 20% random obstacles and a
          400 x 400 maze; cost checked against a Dijkstra reference with our step rules.
   teb:   milliseconds per TEB control cycle (3 m horizon) while driving among obstacles.
+  ompl:  OMPL's InformedRRT* against A* + smoothing on the same costmap: time and length.
   slam:  SLAM core scans per second on simulator scans and on the Intel lab log.
   per:   our prioritized replay against cpprb: capacity 100k, batch 32, (3, 64, 64) uint8
          states, one sample + priority update per op.
@@ -382,8 +383,8 @@ def bench_astar(quick: bool) -> Result:
     return res
 
 
-def bench_teb(quick: bool) -> Result:
-    """TEB control cycles while driving to random goals in a 12 x 12 m room with 25 boxes."""
+def box_room_costmap() -> tuple[_core.Costmap, float]:
+    """A 12 x 12 m room at 0.05 m with 25 random boxes (fixed seed), inflated as configured."""
     rng = np.random.default_rng(4)
     res_m, n = 0.05, 240
     cells = np.zeros((n, n), dtype=np.int8)
@@ -394,6 +395,51 @@ def bench_teb(quick: bool) -> Result:
         cells[y : y + h, x : x + w] = 100
     costmap = _core.Costmap(_core.CostmapOptions())
     costmap.set_map(_core.GridMap(cells, res_m))
+    return costmap, res_m
+
+
+def bench_ompl(quick: bool) -> Result:
+    """OMPL's InformedRRT* (0.2 s budget) against our A* + smoothing on the same costmap."""
+    costmap, res_m = box_room_costmap()
+    rng = np.random.default_rng(9)
+    free = np.argwhere(costmap.costs == 0)
+    astar = _core.AStarPlanner()
+    rows = []
+    for _ in range(5 if quick else 20):
+        a, b = (free[rng.integers(len(free))][::-1] * res_m + res_m / 2 for _ in range(2))
+        t0 = time.perf_counter()
+        plan = astar.plan(costmap, a, b)
+        path = np.array(_core.smooth_path(costmap, plan.cells)) if plan.ok() else None
+        t_astar = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        rrt = _core.plan_with_ompl(costmap, a, b)
+        t_rrt = time.perf_counter() - t0
+        if path is None or not rrt.ok():
+            rows.append((plan.ok(), rrt.ok(), 0.0, 0.0, t_astar, t_rrt))
+            continue
+        length = float(np.linalg.norm(np.diff(path, axis=0), axis=1).sum())
+        rows.append((True, True, length, rrt.length_m, t_astar, t_rrt))
+    both = [r for r in rows if r[0] and r[1]]
+    res = {
+        "pairs": len(rows),
+        "astar_solved": sum(r[0] for r in rows),
+        "ompl_solved": sum(r[1] for r in rows),
+        "astar_ms": float(np.median([r[4] for r in rows]) * 1e3),
+        "ompl_ms": float(np.median([r[5] for r in rows]) * 1e3),
+        "ompl_length_ratio": float(np.mean([r[3] / r[2] for r in both])) if both else None,
+    }
+    print(
+        f"ompl: InformedRRT* {res['ompl_ms']:.0f} ms and {res['ompl_length_ratio']:.3f}x the"
+        f" length of A* + smoothing ({res['astar_ms']:.1f} ms); solved"
+        f" {res['ompl_solved']}/{res['pairs']} vs {res['astar_solved']}/{res['pairs']}"
+    )
+    return res
+
+
+def bench_teb(quick: bool) -> Result:
+    """TEB control cycles while driving to random goals in a 12 x 12 m room with 25 boxes."""
+    rng = np.random.default_rng(4)
+    costmap, res_m = box_room_costmap()
     astar = _core.AStarPlanner()
     teb = _core.TebPlanner(_core.TebOptions())
     free = np.argwhere(costmap.costs == 0)
@@ -500,6 +546,7 @@ BENCHMARKS: dict[str, Callable[[bool], Result]] = {
     "sim": bench_sim,
     "astar": bench_astar,
     "teb": bench_teb,
+    "ompl": bench_ompl,
     "per": bench_per,
     "slam": bench_slam,
 }

@@ -21,6 +21,17 @@ def free_port() -> int:
         return s.getsockname()[1]
 
 
+class Graph:
+    """A running private ROS graph: its environment and whether roslaunch is still up."""
+
+    def __init__(self, env: dict[str, str], proc: subprocess.Popen) -> None:
+        self.env = env
+        self._proc = proc
+
+    def alive(self) -> bool:
+        return self._proc.poll() is None
+
+
 @contextmanager
 def launched(
     launch: str | Path,
@@ -28,12 +39,12 @@ def launched(
     log: Path | None = None,
     startup_timeout_s: float = 60.0,
     wait_topic: str | None = "/clock",
-) -> Iterator[dict[str, str]]:
+) -> Iterator[Graph]:
     """Runs `roslaunch` on a fresh master port and points this process at it.
 
     launch: a launch file path, or launch XML text (written to a temporary file).
     args: roslaunch arguments (name:=value). log: where roslaunch's output goes (default: none).
-    Yields the environment of the graph; ROS_MASTER_URI is also set in os.environ for rospy, and
+    Yields the Graph; ROS_MASTER_URI is also set in os.environ for rospy, and
     restored afterwards. Waits until the master answers and wait_topic has a publisher (roslaunch
     sets every parameter, /use_sim_time included, before it starts a node, so rospy.init_node
     afterwards sees them); stops the launch with SIGINT on exit.
@@ -72,7 +83,7 @@ def launched(
             if time.monotonic() > deadline:
                 raise RuntimeError(f"ROS graph on {uri} not ready after {startup_timeout_s} s")
             time.sleep(0.2)
-        yield env
+        yield Graph(env, proc)
     finally:
         proc.send_signal(signal.SIGINT)
         try:

@@ -375,9 +375,14 @@ class NavNode {
     server_.publishFeedback(feedback);
 
     if (r.status == nav::teb::TebStatus::kGoalReached) {
+      char text[160];
+      std::snprintf(text, sizeof(text), "goal reached at (%.3f, %.3f), %.3f m off, %.2f m/s",
+                    robot->x, robot->y,
+                    std::hypot(goal_->pose.x - robot->x, goal_->pose.y - robot->y),
+                    std::hypot(velocity_.vx, velocity_.vy));
       goal_.reset();
       Stop();
-      server_.setSucceeded(move_base_msgs::MoveBaseResult(), "goal reached");
+      server_.setSucceeded(move_base_msgs::MoveBaseResult(), text);
       return;
     }
     if (r.status != nav::teb::TebStatus::kOk) {

@@ -69,6 +69,15 @@ def main(argv: list[str] | None = None) -> int:
     import rospy
     from actionlib_msgs.msg import GoalStatus
     from move_base_msgs.msg import MoveBaseAction, MoveBaseGoal
+
+    DONE_STATES = {  # noqa: N806 - a constant of this function's imports
+        GoalStatus.SUCCEEDED,
+        GoalStatus.ABORTED,
+        GoalStatus.PREEMPTED,
+        GoalStatus.REJECTED,
+        GoalStatus.RECALLED,
+        GoalStatus.LOST,
+    }
     from nav_msgs.msg import Odometry
 
     from explore.msg import Bumper, Odometer
@@ -78,7 +87,7 @@ def main(argv: list[str] | None = None) -> int:
     t_wall = time.monotonic()
     with launched(
         launch, {"world_yaml": world_yaml, "seed": args.seed, "map": args.map}, log=args.log
-    ):
+    ) as graph:
         rospy.init_node("nav_eval", anonymous=True, disable_signals=True)
         state = {"pose": None, "odometer": 0.0, "bumps": 0, "touching": False}
 
@@ -86,6 +95,7 @@ def main(argv: list[str] | None = None) -> int:
             q = msg.pose.pose.orientation
             yaw = 2.0 * math.atan2(q.z, q.w)
             state["pose"] = (msg.pose.pose.position.x, msg.pose.pose.position.y)
+            state["stamp"] = msg.header.stamp
             state["pose3"] = _core.Pose2(state["pose"][0], state["pose"][1], yaw)
 
         def on_odometer(msg: Odometer) -> None:
@@ -144,11 +154,25 @@ def main(argv: list[str] | None = None) -> int:
             t0 = rospy.Time.now()
             feedback.clear()
             client.send_goal(g, feedback_cb=on_feedback)
-            finished = client.wait_for_result(rospy.Duration(args.goal_timeout_s))
+            # Poll in wall time: a dead graph stops the clock, and a sim-time wait never ends.
+            finished = False
+            while rospy.Time.now() - t0 < rospy.Duration(args.goal_timeout_s):
+                if client.get_state() in DONE_STATES:
+                    finished = True
+                    break
+                if not graph.alive():
+                    print("nav_eval: the ROS graph died (see --log)", file=sys.stderr)
+                    return 1
+                time.sleep(0.01)
             if not finished:
                 client.cancel_goal()
             elapsed = (rospy.Time.now() - t0).to_sec()
-            rospy.sleep(0.5)  # sim time: let the last poses arrive
+            # The pose after the goal ended: in lockstep the simulator outruns this process, so
+            # wait (in wall time) for a ground-truth message stamped after the end.
+            done_at = rospy.Time.now()
+            wall_deadline = time.monotonic() + 10.0
+            while state["stamp"] < done_at and time.monotonic() < wall_deadline:
+                time.sleep(0.005)
             end = state["pose"]
             error = math.hypot(end[0] - goal.x, end[1] - goal.y)
             # Where the navigation believed it was at the end (its map frame) against truth.

@@ -33,6 +33,11 @@ loop_min_chain_size: 10           # shortest candidate chain [keyframes]
 loop_min_response_coarse: 0.35    # coarse (wide window) match gate [0-1]
 loop_max_position_stddev_coarse_m: 0.25  # ambiguity gate: largest std dev of the coarse response spread [m]
 loop_min_response_fine: 0.5       # fine match gate [0-1]
+# Consistency gate: a loop match must lie within this Mahalanobis distance of the graph's own
+# estimate, under the pose uncertainty relative to the chain propagated through the graph plus
+# the match's covariance; it refuses the false matches metres away in repeated rooms (the
+# complex world, FR079's doors). 0 = off.
+loop_max_mahalanobis: 5.0         # [std devs]
 
 sequential_matcher:               # keyframe vs running buffer; also refines near-chain and loop matches
   search_window_m: 0.3            # half-width of the translation window [m]

@@ -142,7 +142,8 @@ void BindSlam(py::module_& m) {
       .def_readwrite("loop_min_response_coarse", &SlamOptions::loop_min_response_coarse)
       .def_readwrite("loop_max_position_stddev_coarse_m",
                      &SlamOptions::loop_max_position_stddev_coarse_m)
-      .def_readwrite("loop_min_response_fine", &SlamOptions::loop_min_response_fine);
+      .def_readwrite("loop_min_response_fine", &SlamOptions::loop_min_response_fine)
+      .def_readwrite("loop_max_mahalanobis", &SlamOptions::loop_max_mahalanobis);
 
   py::class_<SlamStats>(s, "SlamStats")
       .def_readonly("scans", &SlamStats::scans)
@@ -154,6 +155,7 @@ void BindSlam(py::module_& m) {
       .def_readonly("near_chain_links", &SlamStats::near_chain_links)
       .def_readonly("loop_closures", &SlamStats::loop_closures)
       .def_readonly("loop_attempts", &SlamStats::loop_attempts)
+      .def_readonly("loop_rejections", &SlamStats::loop_rejections)
       .def_readonly("optimizations", &SlamStats::optimizations)
       .def_readonly("last_response", &SlamStats::last_response);
 

@@ -25,22 +25,16 @@
 #include "explore/nav/path_smoother.hpp"
 #include "explore/nav/teb/teb_planner.hpp"
 #include "explore/sim/robot_model.hpp"
+#include "ros_conversions.hpp"
 
 namespace explore {
 namespace {
 
 using MoveBaseServer = actionlib::SimpleActionServer<move_base_msgs::MoveBaseAction>;
 
-double YawOf(const geometry_msgs::Quaternion& q) {
-  return std::atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z));
-}
-
-geometry_msgs::Quaternion QuaternionOf(double yaw) {
-  geometry_msgs::Quaternion q;
-  q.z = std::sin(0.5 * yaw);
-  q.w = std::cos(0.5 * yaw);
-  return q;
-}
+using ros_bridge::PoseOf;
+using ros_bridge::QuaternionOf;
+using ros_bridge::YawOf;
 
 #define EXPLORE_PARAM(nh, prefix, s, field) (nh).param(prefix #field, (s).field, (s).field)
 
@@ -186,13 +180,7 @@ class NavNode {
   };
 
   void OnMap(const nav_msgs::OccupancyGrid::ConstPtr& msg) {
-    grid::GridMap map;
-    map.width = static_cast<int>(msg->info.width);
-    map.height = static_cast<int>(msg->info.height);
-    map.resolution_m = msg->info.resolution;
-    map.origin_x_m = msg->info.origin.position.x;
-    map.origin_y_m = msg->info.origin.position.y;
-    map.cells.assign(msg->data.begin(), msg->data.end());
+    const grid::GridMap map = ros_bridge::FromOccupancyGrid(*msg);
     std::lock_guard<std::mutex> lock(mutex_);
     costmap_->SetMap(map);
     have_map_ = true;
@@ -254,9 +242,7 @@ class NavNode {
       try {
         const auto tf = tf_buffer_.lookupTransform(map_frame_, goal->target_pose.header.frame_id,
                                                    ros::Time(0));
-        const Pose2 frame{tf.transform.translation.x, tf.transform.translation.y,
-                          YawOf(tf.transform.rotation)};
-        g.pose = Compose(frame, g.pose);
+        g.pose = Compose(PoseOf(tf), g.pose);
       } catch (const tf2::TransformException& e) {
         Abort(std::string("goal frame: ") + e.what());
         return;
@@ -287,9 +273,7 @@ class NavNode {
 
   std::optional<Pose2> RobotPose() {
     try {
-      const auto tf = tf_buffer_.lookupTransform(map_frame_, base_frame_, ros::Time(0));
-      return Pose2{tf.transform.translation.x, tf.transform.translation.y,
-                   YawOf(tf.transform.rotation)};
+      return PoseOf(tf_buffer_.lookupTransform(map_frame_, base_frame_, ros::Time(0)));
     } catch (const tf2::TransformException& e) {
       ROS_WARN_THROTTLE(5.0, "explore_nav: no robot pose %s -> %s: %s", map_frame_.c_str(),
                         base_frame_.c_str(), e.what());
@@ -441,17 +425,14 @@ class NavNode {
   }
 
   void PublishCostmap(const ros::Time& stamp) {
-    nav_msgs::OccupancyGrid grid;
-    grid.header.stamp = stamp;
-    grid.header.frame_id = map_frame_;
-    grid.info.resolution = static_cast<float>(costmap_->resolution_m());
-    grid.info.width = costmap_->width();
-    grid.info.height = costmap_->height();
-    grid.info.origin.position.x = costmap_->origin_x_m();
-    grid.info.origin.position.y = costmap_->origin_y_m();
-    grid.info.origin.orientation.w = 1.0;
-    grid.data = costmap_->ToOccupancy();
-    costmap_pub_.publish(grid);
+    grid::GridMap costs;
+    costs.width = costmap_->width();
+    costs.height = costmap_->height();
+    costs.resolution_m = costmap_->resolution_m();
+    costs.origin_x_m = costmap_->origin_x_m();
+    costs.origin_y_m = costmap_->origin_y_m();
+    costs.cells = costmap_->ToOccupancy();
+    costmap_pub_.publish(ros_bridge::ToOccupancyGrid(costs, map_frame_, stamp));
   }
 
   ros::NodeHandle nh_, pnh_;

@@ -23,16 +23,12 @@
 
 #include "explore/grid/world.hpp"
 #include "explore/sim/simulator.hpp"
+#include "ros_conversions.hpp"
 
 namespace explore {
 namespace {
 
-geometry_msgs::Quaternion YawToQuaternion(double yaw) {
-  geometry_msgs::Quaternion q;
-  q.z = std::sin(0.5 * yaw);
-  q.w = std::cos(0.5 * yaw);
-  return q;
-}
+using ros_bridge::QuaternionOf;
 
 sim::SimulatorOptions ReadOptions(const ros::NodeHandle& nh, const ros::NodeHandle& pnh) {
   sim::SimulatorOptions o;
@@ -197,18 +193,8 @@ class SimNode {
 
   // Testing without SLAM: the world map as /map and the exact map->odom correction.
   void PublishWorldMap() {
-    const grid::GridMap& m = sim_->world().map;
-    nav_msgs::OccupancyGrid grid;
-    grid.header.stamp = ros::Time(sim_->time_s());
-    grid.header.frame_id = map_frame_;
-    grid.info.resolution = static_cast<float>(m.resolution_m);
-    grid.info.width = m.width;
-    grid.info.height = m.height;
-    grid.info.origin.position.x = m.origin_x_m;
-    grid.info.origin.position.y = m.origin_y_m;
-    grid.info.origin.orientation.w = 1.0;
-    grid.data = m.cells;
-    map_pub_.publish(grid);
+    map_pub_.publish(
+        ros_bridge::ToOccupancyGrid(sim_->world().map, map_frame_, ros::Time(sim_->time_s())));
   }
 
   void PublishOdometry(const ros::Time& stamp) {
@@ -216,22 +202,10 @@ class SimNode {
     const Twist2& v = sim_->velocity();
     if (fake_localization_) {
       const Pose2 correction = Compose(sim_->ground_truth(), Between(p, Pose2{}));
-      geometry_msgs::TransformStamped m;
-      m.header.stamp = stamp;
-      m.header.frame_id = map_frame_;
-      m.child_frame_id = odom_frame_;
-      m.transform.translation.x = correction.x;
-      m.transform.translation.y = correction.y;
-      m.transform.rotation = YawToQuaternion(correction.yaw);
-      tf_.sendTransform(m);
+      tf_.sendTransform(ros_bridge::TransformOf(correction, map_frame_, odom_frame_, stamp));
     }
-    geometry_msgs::TransformStamped tf;
-    tf.header.stamp = stamp;
-    tf.header.frame_id = odom_frame_;
-    tf.child_frame_id = base_frame_;
-    tf.transform.translation.x = p.x;
-    tf.transform.translation.y = p.y;
-    tf.transform.rotation = YawToQuaternion(p.yaw);
+    const geometry_msgs::TransformStamped tf =
+        ros_bridge::TransformOf(p, odom_frame_, base_frame_, stamp);
     tf_.sendTransform(tf);
 
     nav_msgs::Odometry odom;
@@ -250,7 +224,7 @@ class SimNode {
     truth.header.frame_id = world_frame_;
     truth.pose.pose.position.x = g.x;
     truth.pose.pose.position.y = g.y;
-    truth.pose.pose.orientation = YawToQuaternion(g.yaw);
+    truth.pose.pose.orientation = QuaternionOf(g.yaw);
     truth_pub_.publish(truth);
 
     explore::Odometer meter;

@@ -19,20 +19,13 @@
 #include <string>
 
 #include "explore/slam/slam.hpp"
+#include "ros_conversions.hpp"
 
 namespace explore {
 namespace {
 
-double YawOf(const geometry_msgs::Quaternion& q) {
-  return std::atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z));
-}
-
-geometry_msgs::Quaternion QuaternionOf(double yaw) {
-  geometry_msgs::Quaternion q;
-  q.z = std::sin(0.5 * yaw);
-  q.w = std::cos(0.5 * yaw);
-  return q;
-}
+using ros_bridge::PoseOf;
+using ros_bridge::QuaternionOf;
 
 /// Reads private parameters into option fields and remembers every key it read, so keys that
 /// match no field can be reported (config/slam.yaml: an unknown key is an error).
@@ -125,6 +118,7 @@ slam::SlamOptions ReadSlamOptions(ParamReader& r) {
   EXPLORE_READ(r, "", o, loop_min_response_coarse);
   EXPLORE_READ(r, "", o, loop_max_position_stddev_coarse_m);
   EXPLORE_READ(r, "", o, loop_min_response_fine);
+  EXPLORE_READ(r, "", o, loop_max_mahalanobis);
   return o;
 }
 
@@ -201,8 +195,7 @@ class SlamNode {
     if (!has_sensor_pose_) {
       try {
         const auto tf = tf_buffer_.lookupTransform(base_frame_, msg.header.frame_id, stamp);
-        options_.sensor_pose = {tf.transform.translation.x, tf.transform.translation.y,
-                                YawOf(tf.transform.rotation)};
+        options_.sensor_pose = PoseOf(tf);
         slam_ = std::make_unique<slam::Slam>(options_);
         has_sensor_pose_ = true;
       } catch (const tf2::TransformException& e) {
@@ -214,7 +207,7 @@ class SlamNode {
     Pose2 odom;
     try {
       const auto tf = tf_buffer_.lookupTransform(odom_frame_, base_frame_, stamp);
-      odom = {tf.transform.translation.x, tf.transform.translation.y, YawOf(tf.transform.rotation)};
+      odom = PoseOf(tf);
     } catch (const tf2::TransformException& e) {
       ROS_WARN_THROTTLE(5.0, "explore_slam: no odometry %s -> %s at the scan: %s",
                         odom_frame_.c_str(), base_frame_.c_str(), e.what());
@@ -241,31 +234,13 @@ class SlamNode {
   }
 
   void PublishTransform(const ros::Time& stamp) {
-    const Pose2 m = slam_->MapToOdom();
-    geometry_msgs::TransformStamped tf;
-    tf.header.stamp = stamp;
-    tf.header.frame_id = map_frame_;
-    tf.child_frame_id = odom_frame_;
-    tf.transform.translation.x = m.x;
-    tf.transform.translation.y = m.y;
-    tf.transform.rotation = QuaternionOf(m.yaw);
-    tf_broadcaster_.sendTransform(tf);
+    tf_broadcaster_.sendTransform(
+        ros_bridge::TransformOf(slam_->MapToOdom(), map_frame_, odom_frame_, stamp));
   }
 
   void PublishMap(const ros::Time& stamp) {
-    const grid::GridMap map = slam_->BuildMap(map_resolution_m_);
-    nav_msgs::OccupancyGrid grid;
-    grid.header.stamp = stamp;
-    grid.header.frame_id = map_frame_;
-    grid.info.map_load_time = stamp;
-    grid.info.resolution = static_cast<float>(map.resolution_m);
-    grid.info.width = map.width;
-    grid.info.height = map.height;
-    grid.info.origin.position.x = map.origin_x_m;
-    grid.info.origin.position.y = map.origin_y_m;
-    grid.info.origin.orientation.w = 1.0;
-    grid.data = map.cells;
-    map_pub_.publish(grid);
+    map_pub_.publish(
+        ros_bridge::ToOccupancyGrid(slam_->BuildMap(map_resolution_m_), map_frame_, stamp));
     last_map_ = stamp;
     dirty_ = false;
     if (graph_pub_.getNumSubscribers() > 0) PublishGraph(stamp);

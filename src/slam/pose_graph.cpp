@@ -63,6 +63,7 @@ void PoseGraph::AddEdge(int from, int to, const Pose2& measurement,
   e.from = from;
   e.to = to;
   e.measurement = measurement;
+  e.covariance = covariance;
   e.type = type;
   // Information = L L^T, so L^T whitens: |L^T e|^2 = e^T Info e.
   const Eigen::Matrix3d information = covariance.inverse();

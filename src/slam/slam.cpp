@@ -3,9 +3,14 @@
 #include <algorithm>
 #include <cmath>
 #include <deque>
+#include <functional>
+#include <limits>
+#include <queue>
 #include <utility>
 
+#include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
+#include <Eigen/LU>
 
 namespace explore::slam {
 namespace {
@@ -272,12 +277,71 @@ bool Slam::CloseLoops(int id) {
     if (std::sqrt(max_var) > options_.loop_max_position_stddev_coarse_m) continue;
     const MatchResult fine = sequential_matcher_.Match(map, scan, coarse.pose, false);
     if (fine.response < options_.loop_min_response_fine) continue;
-    AddMatchEdge(ClosestNode(chain, fine.pose), id, fine.pose, fine.covariance,
-                 EdgeType::kLoopClosure);
+    const int anchor = ClosestNode(chain, fine.pose);
+    if (options_.loop_max_mahalanobis > 0.0) {
+      // The correction the match asks for, against what the graph allows between the chain
+      // and this keyframe.
+      const Eigen::Vector3d v(fine.pose.x - pose.x, fine.pose.y - pose.y,
+                              NormalizeAngle(fine.pose.yaw - pose.yaw));
+      const Eigen::Matrix3d s = RelativeCovariance(anchor, id) + fine.covariance;
+      const double d2 = v.dot(s.ldlt().solve(v));
+      if (!(d2 <= options_.loop_max_mahalanobis * options_.loop_max_mahalanobis)) {
+        ++stats_.loop_rejections;
+        continue;
+      }
+    }
+    AddMatchEdge(anchor, id, fine.pose, fine.covariance, EdgeType::kLoopClosure);
     ++stats_.loop_closures;
     closed = true;
   }
   return closed;
+}
+
+Eigen::Matrix3d Slam::RelativeCovariance(int from, int to) const {
+  // Dijkstra on the trace of the propagated covariance (m^2 + rad^2): the loop and near-chain
+  // edges the graph already holds shorten the path, so revisited places keep a tight gate;
+  // ignoring the other paths overstates the uncertainty, a gate on the safe side. Through an edge with residual
+  // r(a, b) = [R_a^T (b - a) - z_xy, b_yaw - a_yaw - z_yaw] and covariance C (a's frame), the
+  // far node's covariance is J S J^T + D^-1 C D^-T, D = dr/d(far), J = -D^-1 dr/d(near).
+  const int n = graph_.num_nodes();
+  std::vector<Eigen::Matrix3d> cov(n, Eigen::Matrix3d::Zero());
+  std::vector<double> cost(n, std::numeric_limits<double>::infinity());
+  std::vector<char> done(n, 0);
+  using Item = std::pair<double, int>;
+  std::priority_queue<Item, std::vector<Item>, std::greater<Item>> queue;
+  cost[from] = 0.0;
+  queue.push({0.0, from});
+  while (!queue.empty()) {
+    const int u = queue.top().second;
+    queue.pop();
+    if (done[u]) continue;
+    done[u] = 1;
+    if (u == to) break;
+    for (int k : graph_.edges_of(u)) {
+      const PoseGraphEdge& e = graph_.edges()[k];
+      const int v = e.from == u ? e.to : e.from;
+      if (done[v]) continue;
+      const Pose2 a = graph_.pose(e.from), b = graph_.pose(e.to);
+      const double c = std::cos(a.yaw), s = std::sin(a.yaw);
+      const double dx = b.x - a.x, dy = b.y - a.y;
+      Eigen::Matrix3d da, db;
+      da << -c, -s, -s * dx + c * dy, s, -c, -c * dx - s * dy, 0.0, 0.0, -1.0;
+      db << c, s, 0.0, -s, c, 0.0, 0.0, 0.0, 1.0;
+      const Eigen::Matrix3d& d_far = e.from == u ? db : da;
+      const Eigen::Matrix3d& d_near = e.from == u ? da : db;
+      const Eigen::Matrix3d d_inv = d_far.inverse();
+      const Eigen::Matrix3d j = -d_inv * d_near;
+      const Eigen::Matrix3d p =
+          j * cov[u] * j.transpose() + d_inv * e.covariance * d_inv.transpose();
+      const double t = p.trace();
+      if (t < cost[v]) {
+        cost[v] = t;
+        cov[v] = p;
+        queue.push({t, v});
+      }
+    }
+  }
+  return cov[to];
 }
 
 std::vector<Pose2> Slam::KeyframePoses() const {

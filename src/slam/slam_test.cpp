@@ -1,6 +1,9 @@
 // Scan matching, loop closing and mapping on a synthetic ring corridor with an exact ray caster.
 #include "explore/slam/slam.hpp"
 
+#include "explore/grid/grid_map.hpp"
+#include "explore/grid/world.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -52,18 +55,21 @@ double CastRay(const std::vector<Box2>& boxes, double ox, double oy, double dx, 
   return best;
 }
 
+// A 360-degree scan of num_beams from a laser mounted at `mount` on the robot at `pose`.
 LaserScan Scan(const std::vector<Box2>& world, const Pose2& pose, double stamp_s,
-               std::mt19937* rng, double noise_m = 0.005) {
+               std::mt19937* rng, double noise_m = 0.005, int num_beams = 360,
+               const Pose2& mount = Pose2{}) {
   LaserScan s;
   s.stamp_s = stamp_s;
   s.angle_min_rad = -M_PI;
-  s.angle_increment_rad = 2.0 * M_PI / 360;
+  s.angle_increment_rad = 2.0 * M_PI / num_beams;
   s.range_min_m = 0.1;
   s.range_max_m = 10.0;
+  const Pose2 laser = Compose(pose, mount);
   std::normal_distribution<double> noise(0.0, noise_m);
-  for (int i = 0; i < 360; ++i) {
-    const double a = pose.yaw + s.angle_min_rad + i * s.angle_increment_rad;
-    double r = CastRay(world, pose.x, pose.y, std::cos(a), std::sin(a));
+  for (int i = 0; i < num_beams; ++i) {
+    const double a = laser.yaw + s.angle_min_rad + i * s.angle_increment_rad;
+    double r = CastRay(world, laser.x, laser.y, std::cos(a), std::sin(a));
     if (r > s.range_max_m) {
       s.ranges_m.push_back(std::numeric_limits<float>::infinity());
       continue;
@@ -203,6 +209,90 @@ TEST(Slam, ClosesALoopWithInjectedDrift) {
   }
   ASSERT_GT(observed, 10000);
   EXPECT_GE(static_cast<double>(agree) / observed, 0.95);
+}
+
+// The first 28.5 s of a simulator run in worlds/complex.yaml (ground truth, world frame, every
+// 0.25 m or 0.25 rad): out through the upper rooms, back along the lower corridor. The rooms
+// repeat: from the end of this path the wide loop window holds a chain of the first keyframes
+// that matches the scan 3.6 m away (response 0.58, unambiguous in its window) far better than
+// at the true pose, where the chain saw little of what the scan sees (0.37).
+const std::vector<Pose2> kComplexPath = {
+    {0.000, 0.000, -3.142},  {-0.211, 0.018, -2.887}, {-0.467, 0.009, -2.623},
+    {-0.731, -0.009, -2.416}, {-0.993, -0.005, -2.228}, {-1.226, 0.098, -1.992},
+    {-1.477, 0.141, -1.828}, {-1.728, 0.099, -1.678}, {-1.952, -0.034, -1.487},
+    {-2.183, -0.164, -1.277}, {-2.400, -0.249, -1.023}, {-2.552, -0.352, -0.756},
+    {-2.679, -0.437, -0.496}, {-2.845, -0.608, -0.239}, {-3.008, -0.489, 0.014},
+    {-2.950, -0.675, 0.267}, {-3.032, -0.921, 0.272}, {-3.179, -1.131, 0.051},
+    {-3.358, -1.313, -0.211}, {-3.591, -1.413, -0.340}, {-3.849, -1.418, -0.316},
+    {-4.113, -1.435, -0.214}, {-4.364, -1.433, -0.109}, {-4.626, -1.458, -0.097},
+    {-4.875, -1.418, -0.125}, {-5.112, -1.300, -0.240}, {-5.270, -1.101, -0.429},
+    {-5.397, -0.880, -0.644}, {-5.574, -0.676, -0.717}, {-5.753, -0.489, -0.765},
+    {-5.982, -0.367, -0.664}, {-6.218, -0.398, -0.400}, {-6.423, -0.456, -0.138},
+    {-6.442, -0.496, 0.117}, {-6.192, -0.441, 0.294}, {-5.928, -0.440, 0.289},
+    {-5.692, -0.537, 0.147}, {-5.560, -0.756, -0.100}, {-5.515, -1.011, -0.310},
+    {-5.566, -1.258, -0.432}, {-5.704, -1.475, -0.416}, {-5.843, -1.702, -0.381},
+    {-5.949, -1.954, -0.271}, {-6.033, -2.206, -0.140}, {-6.191, -2.417, -0.073},
+    {-6.401, -2.556, 0.065}, {-6.257, -2.772, 0.161}, {-6.006, -2.832, 0.112},
+    {-5.746, -2.886, 0.001}, {-5.502, -2.963, -0.074}, {-5.256, -3.064, -0.120},
+    {-4.994, -3.101, -0.082}, {-4.736, -3.105, -0.063}, {-4.478, -3.060, -0.153},
+    {-4.220, -3.034, -0.267}, {-3.970, -2.975, -0.309}, {-3.716, -2.889, -0.409},
+    {-3.453, -2.865, -0.436}, {-3.201, -2.790, -0.358}, {-3.008, -2.724, -0.221},
+    {-2.920, -2.668, -0.164}, {-2.917, -2.663, -0.089}, {-2.934, -2.669, -0.023},
+    {-2.940, -2.673, 0.002},  {-3.060, -2.590, -0.080}, {-3.321, -2.552, -0.093},
+    {-3.671, -2.523, -0.000},
+};
+
+// Largest keyframe position error (map frame = the start pose) on kComplexPath.
+double MaxErrorOnComplexPath(const SlamOptions& options, SlamStats* stats) {
+  const grid::World world = grid::LoadWorld(EXPLORE_SOURCE_DIR "/worlds/complex.yaml");
+  const std::vector<Box2> boxes = grid::MergeBlockingCells(world.map, false);
+  // The simulator's lidar: 720 beams, 1 cm noise, 4 cm ahead of base_link; exact odometry.
+  const Pose2 mount{0.04, 0.0, 0.0};
+  SlamOptions o = options;
+  o.sensor_pose = mount;
+  Slam slam(o);
+  std::mt19937 rng(5);
+  const Pose2 start = kComplexPath.front();
+  std::vector<Pose2> truth;
+  for (size_t w = 0; w + 1 < kComplexPath.size(); ++w) {
+    const Pose2& a = kComplexPath[w];
+    const Pose2 d = Between(a, kComplexPath[w + 1]);
+    // About 5 cm or 3 degrees per scan.
+    const int steps = std::max(1, static_cast<int>(std::ceil(
+                                      std::max(std::hypot(d.x, d.y) / 0.05, std::abs(d.yaw) / 0.05))));
+    for (int k = 0; k < steps; ++k) {
+      const double f = static_cast<double>(k) / steps;
+      const Pose2 p = Compose(a, Pose2{f * d.x, f * d.y, f * d.yaw});
+      const double stamp = 0.125 * truth.size();
+      truth.push_back(p);
+      slam.AddScan(Scan(boxes, p, stamp, &rng, 0.01, 720, mount), Between(start, p));
+    }
+  }
+  double worst = 0.0;
+  const std::vector<Pose2> poses = slam.KeyframePoses();
+  for (size_t k = 0; k < poses.size(); ++k) {
+    const size_t i = static_cast<size_t>(std::lround(slam.keyframes()[k].stamp_s / 0.125));
+    const Pose2 rel = Between(start, truth[i]);
+    worst = std::max(worst, std::hypot(poses[k].x - rel.x, poses[k].y - rel.y));
+  }
+  *stats = slam.stats();
+  return worst;
+}
+
+TEST(Slam, RejectsLoopClosuresThatContradictTheGraph) {
+  SlamOptions o;
+  SlamStats stats;
+  // The failure: without the consistency gate the false match closes a loop and the optimised
+  // graph is bent by metres although odometry and scan matching were exact to centimetres.
+  o.loop_max_mahalanobis = 0.0;
+  const double ungated = MaxErrorOnComplexPath(o, &stats);
+  EXPECT_GE(stats.loop_closures, 1);
+  EXPECT_GT(ungated, 0.5);
+  // With it, the match 3.6 m off a pose the graph knows to about 0.25 m is refused.
+  o.loop_max_mahalanobis = SlamOptions{}.loop_max_mahalanobis;
+  const double gated = MaxErrorOnComplexPath(o, &stats);
+  EXPECT_GE(stats.loop_rejections, 1);
+  EXPECT_LT(gated, 0.05);
 }
 
 TEST(Slam, StandingStillAddsNothing) {

@@ -34,6 +34,8 @@ struct PoseGraphEdge {
   int from = 0;
   int to = 0;
   Pose2 measurement;  ///< metres, radians
+  /// Covariance of (x, y, yaw) in the frame of node from: m^2, m rad, rad^2.
+  Eigen::Matrix3d covariance = Eigen::Matrix3d::Identity();
   /// Upper-triangular square root of the information matrix of (x, y, yaw): 1/m and 1/rad.
   Eigen::Matrix3d sqrt_information = Eigen::Matrix3d::Identity();
   EdgeType type = EdgeType::kSequential;

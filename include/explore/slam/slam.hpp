@@ -69,6 +69,13 @@ struct SlamOptions {
   double loop_min_response_coarse = 0.35;
   double loop_max_position_stddev_coarse_m = 0.25;
   double loop_min_response_fine = 0.5;
+  /// Consistency gate: a loop match must lie within this Mahalanobis distance (standard
+  /// deviations, 3 dof) of the graph's current estimate, under the uncertainty of the current
+  /// pose relative to the matched chain (the matched covariances of the graph's edges propagated
+  /// along its most certain path) plus the match's own covariance. In buildings of repeated
+  /// rooms and corridors the wide loop window also holds false matches metres away that score
+  /// as well as a true one; 0 turns the gate off.
+  double loop_max_mahalanobis = 5.0;
 };
 
 /// A keyframe: its scan, stamp and odometry; its pose lives in the graph under the same index.
@@ -96,6 +103,7 @@ struct SlamStats {
   int near_chain_links = 0;
   int loop_closures = 0;
   int loop_attempts = 0;
+  int loop_rejections = 0;    ///< loop matches that passed the response gates but not consistency
   int optimizations = 0;
   double last_response = 0.0; ///< response of the latest sequential match
 };
@@ -139,6 +147,9 @@ class Slam {
   bool CloseLoops(int id);
   /// Keyframes reachable from id through graph edges without leaving max_distance_m of it.
   std::vector<char> NearLinkedNodes(int id, double max_distance_m) const;
+  /// Covariance of node to's pose (world frame, m^2 / rad^2) with node from held fixed, the
+  /// edge covariances propagated along the path of least uncertainty through the graph.
+  Eigen::Matrix3d RelativeCovariance(int from, int to) const;
   std::vector<int> RunningBuffer(int id) const;
   std::vector<Eigen::Vector2f> WorldPoints(const std::vector<int>& ids) const;
   int ClosestNode(const std::vector<int>& ids, const Pose2& pose) const;

@@ -493,6 +493,7 @@ def main(argv: list[str] | None = None) -> int:
             "keyframes": stats.keyframes,
             "loop_closures": stats.loop_closures,
             "loop_attempts": stats.loop_attempts,
+            "loop_rejections": stats.loop_rejections,
             "near_chain_links": stats.near_chain_links,
             "odometry_fallbacks": stats.odometry_fallbacks,
             "tracking_fallbacks": stats.tracking_fallbacks,

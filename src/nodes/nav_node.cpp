@@ -25,6 +25,7 @@
 #include "explore/nav/path_smoother.hpp"
 #include "explore/nav/teb/teb_planner.hpp"
 #include "explore/sim/robot_model.hpp"
+#include "param_reader.hpp"
 #include "ros_conversions.hpp"
 
 namespace explore {
@@ -32,75 +33,75 @@ namespace {
 
 using MoveBaseServer = actionlib::SimpleActionServer<move_base_msgs::MoveBaseAction>;
 
+using ros_bridge::ParamReader;
 using ros_bridge::PoseOf;
 using ros_bridge::QuaternionOf;
 using ros_bridge::YawOf;
 
 #define EXPLORE_PARAM(nh, prefix, s, field) (nh).param(prefix #field, (s).field, (s).field)
 
-nav::CostmapOptions ReadCostmapOptions(const ros::NodeHandle& pnh,
-                                       const sim::FootprintOptions& fp) {
+nav::CostmapOptions ReadCostmapOptions(ParamReader& r, const sim::FootprintOptions& fp) {
   nav::CostmapOptions o;
   o.inscribed_radius_m = 0.5 * fp.hull_width_m();
-  EXPLORE_PARAM(pnh, "costmap/", o, inflation_radius_m);
-  EXPLORE_PARAM(pnh, "costmap/", o, cost_scaling_factor);
-  EXPLORE_PARAM(pnh, "costmap/", o, occupied_threshold);
-  EXPLORE_PARAM(pnh, "costmap/", o, unknown_is_traversable);
-  EXPLORE_PARAM(pnh, "costmap/", o, unknown_cost);
-  EXPLORE_PARAM(pnh, "costmap/", o, unknown_padding_m);
+  EXPLORE_READ(r, "costmap/", o, inflation_radius_m);
+  EXPLORE_READ(r, "costmap/", o, cost_scaling_factor);
+  EXPLORE_READ(r, "costmap/", o, occupied_threshold);
+  EXPLORE_READ(r, "costmap/", o, unknown_is_traversable);
+  EXPLORE_READ(r, "costmap/", o, unknown_cost);
+  EXPLORE_READ(r, "costmap/", o, unknown_padding_m);
   return o;
 }
 
-nav::AStarOptions ReadAStarOptions(const ros::NodeHandle& pnh) {
+nav::AStarOptions ReadAStarOptions(ParamReader& r) {
   nav::AStarOptions o;
-  EXPLORE_PARAM(pnh, "astar/", o, cost_factor);
-  EXPLORE_PARAM(pnh, "astar/", o, start_escape_radius_m);
-  EXPLORE_PARAM(pnh, "astar/", o, goal_tolerance_m);
+  EXPLORE_READ(r, "astar/", o, cost_factor);
+  EXPLORE_READ(r, "astar/", o, start_escape_radius_m);
+  EXPLORE_READ(r, "astar/", o, goal_tolerance_m);
   int max_expansions = static_cast<int>(o.max_expansions);
-  pnh.param("astar/max_expansions", max_expansions, max_expansions);
+  r.Read("astar/max_expansions", &max_expansions);
   o.max_expansions = max_expansions;
-  EXPLORE_PARAM(pnh, "astar/", o, time_budget_s);
+  EXPLORE_READ(r, "astar/", o, time_budget_s);
   return o;
 }
 
-nav::teb::TebOptions ReadTebOptions(const ros::NodeHandle& pnh, const sim::FootprintOptions& fp) {
+nav::teb::TebOptions ReadTebOptions(ParamReader& r, const sim::FootprintOptions& fp) {
   nav::teb::TebOptions o;
   // The hull (body and bumpers) as two circles of half its width along its length.
   o.footprint_circle_radius_m = 0.5 * fp.hull_width_m();
   o.footprint_circle_offset_m = std::max(0.0, 0.5 * (fp.hull_length_m() - fp.hull_width_m()));
-  EXPLORE_PARAM(pnh, "teb/", o, holonomic);
-  EXPLORE_PARAM(pnh, "teb/", o, max_vel_x_mps);
-  EXPLORE_PARAM(pnh, "teb/", o, max_vel_x_backwards_mps);
-  EXPLORE_PARAM(pnh, "teb/", o, max_vel_y_mps);
-  EXPLORE_PARAM(pnh, "teb/", o, max_speed_mps);
-  EXPLORE_PARAM(pnh, "teb/", o, max_vel_theta_radps);
-  EXPLORE_PARAM(pnh, "teb/", o, acc_lim_x_mps2);
-  EXPLORE_PARAM(pnh, "teb/", o, acc_lim_y_mps2);
-  EXPLORE_PARAM(pnh, "teb/", o, acc_lim_theta_radps2);
-  EXPLORE_PARAM(pnh, "teb/", o, dt_ref_s);
-  EXPLORE_PARAM(pnh, "teb/", o, dt_hysteresis_s);
-  EXPLORE_PARAM(pnh, "teb/", o, min_samples);
-  EXPLORE_PARAM(pnh, "teb/", o, max_samples);
-  EXPLORE_PARAM(pnh, "teb/", o, horizon_m);
-  EXPLORE_PARAM(pnh, "teb/", o, progress_window_m);
-  EXPLORE_PARAM(pnh, "teb/", o, min_obstacle_dist_m);
-  EXPLORE_PARAM(pnh, "teb/", o, inflation_dist_m);
-  EXPLORE_PARAM(pnh, "teb/", o, weight_path);
-  EXPLORE_PARAM(pnh, "teb/", o, weight_obstacle);
-  EXPLORE_PARAM(pnh, "teb/", o, weight_inflation);
-  EXPLORE_PARAM(pnh, "teb/", o, weight_velocity);
-  EXPLORE_PARAM(pnh, "teb/", o, weight_acceleration);
-  EXPLORE_PARAM(pnh, "teb/", o, weight_time);
-  EXPLORE_PARAM(pnh, "teb/", o, weight_kinematics_nh);
-  EXPLORE_PARAM(pnh, "teb/", o, weight_kinematics_forward);
-  EXPLORE_PARAM(pnh, "teb/", o, penalty_epsilon);
-  EXPLORE_PARAM(pnh, "teb/", o, max_iterations);
-  EXPLORE_PARAM(pnh, "teb/", o, time_budget_s);
-  EXPLORE_PARAM(pnh, "teb/", o, collision_check_poses);
-  EXPLORE_PARAM(pnh, "teb/", o, control_lookahead_s);
-  EXPLORE_PARAM(pnh, "teb/", o, xy_goal_tolerance_m);
-  EXPLORE_PARAM(pnh, "teb/", o, yaw_goal_tolerance_rad);
-  EXPLORE_PARAM(pnh, "teb/", o, goal_max_speed_mps);
+  EXPLORE_READ(r, "teb/", o, holonomic);
+  EXPLORE_READ(r, "teb/", o, max_vel_x_mps);
+  EXPLORE_READ(r, "teb/", o, max_vel_x_backwards_mps);
+  EXPLORE_READ(r, "teb/", o, max_vel_y_mps);
+  EXPLORE_READ(r, "teb/", o, max_speed_mps);
+  EXPLORE_READ(r, "teb/", o, max_vel_theta_radps);
+  EXPLORE_READ(r, "teb/", o, acc_lim_x_mps2);
+  EXPLORE_READ(r, "teb/", o, acc_lim_y_mps2);
+  EXPLORE_READ(r, "teb/", o, acc_lim_theta_radps2);
+  EXPLORE_READ(r, "teb/", o, dt_ref_s);
+  EXPLORE_READ(r, "teb/", o, dt_hysteresis_s);
+  EXPLORE_READ(r, "teb/", o, min_samples);
+  EXPLORE_READ(r, "teb/", o, max_samples);
+  EXPLORE_READ(r, "teb/", o, horizon_m);
+  EXPLORE_READ(r, "teb/", o, progress_window_m);
+  EXPLORE_READ(r, "teb/", o, min_obstacle_dist_m);
+  EXPLORE_READ(r, "teb/", o, inflation_dist_m);
+  EXPLORE_READ(r, "teb/", o, weight_path);
+  EXPLORE_READ(r, "teb/", o, weight_obstacle);
+  EXPLORE_READ(r, "teb/", o, weight_inflation);
+  EXPLORE_READ(r, "teb/", o, weight_velocity);
+  EXPLORE_READ(r, "teb/", o, weight_acceleration);
+  EXPLORE_READ(r, "teb/", o, weight_time);
+  EXPLORE_READ(r, "teb/", o, weight_kinematics_nh);
+  EXPLORE_READ(r, "teb/", o, weight_kinematics_forward);
+  EXPLORE_READ(r, "teb/", o, penalty_epsilon);
+  EXPLORE_READ(r, "teb/", o, max_iterations);
+  EXPLORE_READ(r, "teb/", o, time_budget_s);
+  EXPLORE_READ(r, "teb/", o, collision_check_poses);
+  EXPLORE_READ(r, "teb/", o, control_lookahead_s);
+  EXPLORE_READ(r, "teb/", o, xy_goal_tolerance_m);
+  EXPLORE_READ(r, "teb/", o, yaw_goal_tolerance_rad);
+  EXPLORE_READ(r, "teb/", o, goal_max_speed_mps);
   return o;
 }
 
@@ -120,30 +121,37 @@ class NavNode {
         tf_listener_(tf_buffer_),
         server_(nh_, "move_base", false) {
     const sim::FootprintOptions fp = ReadFootprint(nh_);
-    costmap_ = std::make_unique<nav::Costmap>(ReadCostmapOptions(pnh_, fp));
-    astar_ = std::make_unique<nav::AStarPlanner>(ReadAStarOptions(pnh_));
-    teb_ = std::make_unique<nav::teb::TebPlanner>(ReadTebOptions(pnh_, fp));
-    pnh_.param("smoother/resample_step_m", smoother_.resample_step_m, smoother_.resample_step_m);
-    pnh_.param<std::string>("global_planner", global_planner_, "astar");
+    ParamReader r(pnh_);
+    costmap_ = std::make_unique<nav::Costmap>(ReadCostmapOptions(r, fp));
+    astar_ = std::make_unique<nav::AStarPlanner>(ReadAStarOptions(r));
+    teb_ = std::make_unique<nav::teb::TebPlanner>(ReadTebOptions(r, fp));
+    EXPLORE_READ(r, "smoother/", smoother_, resample_step_m);
+    r.Read("global_planner", &global_planner_);
     if (global_planner_ != "astar" && global_planner_ != "ompl") {
       throw std::runtime_error("~global_planner must be astar or ompl, not " + global_planner_);
     }
-    EXPLORE_PARAM(pnh_, "ompl/", ompl_, time_budget_s);
-    EXPLORE_PARAM(pnh_, "ompl/", ompl_, range_m);
-    EXPLORE_PARAM(pnh_, "ompl/", ompl_, check_resolution_m);
-    EXPLORE_PARAM(pnh_, "ompl/", ompl_, max_cost);
-    pnh_.param("controller_frequency_hz", controller_hz_, 10.0);
-    pnh_.param("control_on_scan", control_on_scan_, false);
-    pnh_.param("replan_period_s", replan_period_s_, 1.0);
-    pnh_.param("stuck_timeout_s", stuck_timeout_s_, 15.0);
-    pnh_.param("stuck_min_progress_m", stuck_min_progress_m_, 0.1);
-    pnh_.param("goal_timeout_s", goal_timeout_s_, 120.0);
-    pnh_.param("collision_abort_s", collision_abort_s_, 3.0);
-    pnh_.param("abort_on_bumper", abort_on_bumper_, true);
-    pnh_.param("costmap_publish_period_s", costmap_period_s_, 1.0);
-    pnh_.param("use_scan_obstacles", use_scan_obstacles_, true);
-    pnh_.param<std::string>("frames/map", map_frame_, "map");
-    pnh_.param<std::string>("frames/base", base_frame_, "base_link");
+    EXPLORE_READ(r, "ompl/", ompl_, time_budget_s);
+    EXPLORE_READ(r, "ompl/", ompl_, range_m);
+    EXPLORE_READ(r, "ompl/", ompl_, check_resolution_m);
+    EXPLORE_READ(r, "ompl/", ompl_, max_cost);
+    r.Read("controller_frequency_hz", &controller_hz_);
+    r.Read("control_on_scan", &control_on_scan_);
+    r.Read("replan_period_s", &replan_period_s_);
+    r.Read("stuck_timeout_s", &stuck_timeout_s_);
+    r.Read("stuck_min_progress_m", &stuck_min_progress_m_);
+    r.Read("goal_timeout_s", &goal_timeout_s_);
+    r.Read("collision_abort_s", &collision_abort_s_);
+    r.Read("abort_on_bumper", &abort_on_bumper_);
+    r.Read("costmap_publish_period_s", &costmap_period_s_);
+    r.Read("use_scan_obstacles", &use_scan_obstacles_);
+    r.Read("frames/map", &map_frame_);
+    r.Read("frames/base", &base_frame_);
+    const std::vector<std::string> unused = r.Unused();
+    if (!unused.empty()) {
+      std::string list;
+      for (const auto& u : unused) list += " " + u;
+      throw std::runtime_error("unknown parameters (see config/nav.yaml):" + list);
+    }
 
     cmd_pub_ = nh_.advertise<geometry_msgs::Twist>("cmd_vel", 10);
     global_plan_pub_ = pnh_.advertise<nav_msgs::Path>("global_plan", 1, true);
@@ -458,7 +466,7 @@ class NavNode {
   double stuck_min_progress_m_ = 0.1, goal_timeout_s_ = 120.0, collision_abort_s_ = 3.0;
   double costmap_period_s_ = 1.0;
   bool control_on_scan_ = false, abort_on_bumper_ = true, use_scan_obstacles_ = true;
-  std::string map_frame_, base_frame_;
+  std::string map_frame_ = "map", base_frame_ = "base_link";
 };
 
 }  // namespace

@@ -19,41 +19,16 @@
 #include <string>
 
 #include "explore/slam/slam.hpp"
+#include "param_reader.hpp"
 #include "ros_conversions.hpp"
 
 namespace explore {
 namespace {
 
+using ros_bridge::ParamReader;
 using ros_bridge::PoseOf;
 using ros_bridge::QuaternionOf;
 
-/// Reads private parameters into option fields and remembers every key it read, so keys that
-/// match no field can be reported (config/slam.yaml: an unknown key is an error).
-class ParamReader {
- public:
-  explicit ParamReader(const ros::NodeHandle& pnh) : pnh_(pnh) {}
-  template <typename T>
-  void Read(const std::string& key, T* value) {
-    used_.insert(pnh_.resolveName(key));
-    pnh_.param(key, *value, *value);
-  }
-  /// Parameters under the node's namespace that nothing read.
-  std::vector<std::string> Unused() const {
-    std::vector<std::string> names, unused;
-    ros::param::getParamNames(names);
-    const std::string prefix = pnh_.getNamespace() + "/";
-    for (const auto& n : names) {
-      if (n.rfind(prefix, 0) == 0 && !used_.count(n)) unused.push_back(n);
-    }
-    return unused;
-  }
-
- private:
-  ros::NodeHandle pnh_;
-  std::set<std::string> used_;
-};
-
-#define EXPLORE_READ(reader, prefix, s, field) (reader).Read(std::string(prefix) + #field, &(s).field)
 
 void ReadMatcher(ParamReader& r, const std::string& p, slam::CorrelativeScanMatcherOptions& m) {
   EXPLORE_READ(r, p, m, search_window_m);

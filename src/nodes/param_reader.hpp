@@ -1,0 +1,42 @@
+#pragma once
+// Reading a node's private parameters into option structs, with unknown keys reported: every
+// key in config/*.yaml must match a field (a misspelt key is an error, not silently ignored).
+
+#include <ros/ros.h>
+
+#include <set>
+#include <string>
+#include <vector>
+
+namespace explore::ros_bridge {
+
+/// Reads private parameters into option fields and remembers every key it read, so keys that
+/// match no field can be reported (config/slam.yaml: an unknown key is an error).
+class ParamReader {
+ public:
+  explicit ParamReader(const ros::NodeHandle& pnh) : pnh_(pnh) {}
+  template <typename T>
+  void Read(const std::string& key, T* value) {
+    used_.insert(pnh_.resolveName(key));
+    pnh_.param(key, *value, *value);
+  }
+  /// Parameters under the node's namespace that nothing read.
+  std::vector<std::string> Unused() const {
+    std::vector<std::string> names, unused;
+    ros::param::getParamNames(names);
+    const std::string prefix = pnh_.getNamespace() + "/";
+    for (const auto& n : names) {
+      if (n.rfind(prefix, 0) == 0 && !used_.count(n)) unused.push_back(n);
+    }
+    return unused;
+  }
+
+ private:
+  ros::NodeHandle pnh_;
+  std::set<std::string> used_;
+};
+
+}  // namespace explore::ros_bridge
+
+/// Reads prefix + field into s.field, keeping its current value as the default.
+#define EXPLORE_READ(reader, prefix, s, field) (reader).Read(std::string(prefix) + #field, &(s).field)

@@ -138,7 +138,11 @@ TebResult TebPlanner::Plan(const Pose2& robot, const Twist2& velocity,
 
   const int check = std::min<int>(options_.collision_check_poses, static_cast<int>(band_.size()));
   for (int i = 1; i < check; ++i) {
-    if (Clearance(band_.poses[i], field) < 0.0) {
+    const Pose2& a = band_.poses[i - 1];
+    const Pose2& b = band_.poses[i];
+    const Pose2 mid{0.5 * (a.x + b.x), 0.5 * (a.y + b.y),
+                    NormalizeAngle(a.yaw + 0.5 * NormalizeAngle(b.yaw - a.yaw))};
+    if (Clearance(b, field) < 0.0 || Clearance(mid, field) < 0.0) {
       result.status = TebStatus::kCollisionAhead;
       result.cmd = Twist2{};
       return result;
@@ -204,6 +208,16 @@ void TebPlanner::Optimize(const Twist2& velocity, const std::vector<Eigen::Vecto
               &field, off, o.footprint_circle_radius_m, o.min_obstacle_dist_m, o.inflation_dist_m,
               o.weight_obstacle, o.weight_inflation, 0.0)),
           nullptr, Params(band_.poses[i]));
+      if (o.footprint_circle_offset_m == 0.0) break;
+    }
+    for (double off : {o.footprint_circle_offset_m, -o.footprint_circle_offset_m}) {
+      // Between this pose and the next (the step into the fixed goal counts as well).
+      const ObstacleTerm at(&field, off, o.footprint_circle_radius_m, o.min_obstacle_dist_m,
+                            o.inflation_dist_m, o.weight_obstacle, o.weight_inflation, 0.0);
+      problem.AddResidualBlock(
+          new ceres::AutoDiffCostFunction<ObstacleMidpointTerm, 2, 3, 3>(
+              new ObstacleMidpointTerm(at)),
+          nullptr, Params(band_.poses[i]), Params(band_.poses[i + 1]));
       if (o.footprint_circle_offset_m == 0.0) break;
     }
     problem.AddResidualBlock(

@@ -104,6 +104,21 @@ TEST(TebTerms, ObstacleClearanceOfAFootprintCircle) {
   EXPECT_NEAR(ahead.Clearance(facing_wall), 0.035, 1e-6);
 }
 
+TEST(TebTerms, ObstacleAtTheStepMidpoint) {
+  const int w = 40, h = 10;
+  std::vector<float> data(w * h);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) data[y * w + x] = static_cast<float>((x + 0.5) * 0.05);
+  const DistanceField field(data.data(), w, h, 0.05, 0.0, 0.0);
+  const ObstacleMidpointTerm term(ObstacleTerm(&field, 0.0, 0.09, 0.2, 0.5, 100.0, 0.5, 0.05));
+  // Poses at x = 0.2 and 0.3: the midpoint x = 0.25 has clearance 0.135 m (see above).
+  const double a[3] = {0.2, 0.2, 0.0}, b[3] = {0.3, 0.2, 0.0};
+  double r[2];
+  term(a, b, r);
+  EXPECT_NEAR(r[0], 10.0 * (0.25 - 0.135), 1e-5);
+  EXPECT_NEAR(r[1], std::sqrt(0.5) * (0.7 - 0.135), 1e-5);
+}
+
 TEST(TebTerms, DifferentialDriveKinematics) {
   const KinematicsTerm term(4.0, 9.0);
   double r[2];

@@ -75,4 +75,18 @@ struct ObstacleTerm {
   double sqrt_w_obstacle, sqrt_w_inflation, eps;
 };
 
+/// The same clearance cost at the midpoint of the step between two band poses (position and
+/// heading halfway), so the band cannot cut a thin wall's end between its samples:
+///   p_mid = (p_a + p_b) / 2,  yaw_mid = yaw_a + wrap(yaw_b - yaw_a) / 2.
+struct ObstacleMidpointTerm {
+  explicit ObstacleMidpointTerm(const ObstacleTerm& at_pose) : term(at_pose) {}
+  template <typename T>
+  bool operator()(const T* a, const T* b, T* r) const {
+    const T mid[3] = {T(0.5) * (a[0] + b[0]), T(0.5) * (a[1] + b[1]),
+                      a[2] + T(0.5) * WrapAngle(b[2] - a[2])};
+    return term(mid, r);
+  }
+  ObstacleTerm term;
+};
+
 }  // namespace explore::nav::teb

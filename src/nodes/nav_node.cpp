@@ -14,6 +14,7 @@
 #include <tf2_ros/transform_listener.h>
 
 #include <cmath>
+#include <iostream>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -146,12 +147,7 @@ class NavNode {
     r.Read("use_scan_obstacles", &use_scan_obstacles_);
     r.Read("frames/map", &map_frame_);
     r.Read("frames/base", &base_frame_);
-    const std::vector<std::string> unused = r.Unused();
-    if (!unused.empty()) {
-      std::string list;
-      for (const auto& u : unused) list += " " + u;
-      throw std::runtime_error("unknown parameters (see config/nav.yaml):" + list);
-    }
+    r.RequireAllUsed("config/nav.yaml");
 
     cmd_pub_ = nh_.advertise<geometry_msgs::Twist>("cmd_vel", 10);
     global_plan_pub_ = pnh_.advertise<nav_msgs::Path>("global_plan", 1, true);
@@ -480,6 +476,8 @@ int main(int argc, char** argv) {
     spinner.start();
     ros::waitForShutdown();
   } catch (const std::exception& e) {
+    // stderr directly: the node exits before rosconsole would flush.
+    std::cerr << "explore_nav: " << e.what() << std::endl;
     ROS_FATAL("explore_nav: %s", e.what());
     return 1;
   }

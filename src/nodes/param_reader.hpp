@@ -5,6 +5,7 @@
 #include <ros/ros.h>
 
 #include <set>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -29,6 +30,14 @@ class ParamReader {
       if (n.rfind(prefix, 0) == 0 && !used_.count(n)) unused.push_back(n);
     }
     return unused;
+  }
+  /// Throws std::runtime_error naming every parameter nothing read (config: where they belong).
+  void RequireAllUsed(const std::string& config) const {
+    const std::vector<std::string> unused = Unused();
+    if (unused.empty()) return;
+    std::string list;
+    for (const auto& u : unused) list += " " + u;
+    throw std::runtime_error("unknown parameters (see " + config + "):" + list);
   }
 
  private:

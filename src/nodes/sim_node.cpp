@@ -16,6 +16,7 @@
 #include <chrono>
 #include <condition_variable>
 #include <cmath>
+#include <iostream>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -23,14 +24,16 @@
 
 #include "explore/grid/world.hpp"
 #include "explore/sim/simulator.hpp"
+#include "param_reader.hpp"
 #include "ros_conversions.hpp"
 
 namespace explore {
 namespace {
 
+using ros_bridge::ParamReader;
 using ros_bridge::QuaternionOf;
 
-sim::SimulatorOptions ReadOptions(const ros::NodeHandle& nh, const ros::NodeHandle& pnh) {
+sim::SimulatorOptions ReadOptions(const ros::NodeHandle& nh, ParamReader& r) {
   sim::SimulatorOptions o;
   // Robot geometry: the /robot namespace, loaded from config/robot.yaml (one source).
   auto& f = o.robot.footprint;
@@ -51,23 +54,23 @@ sim::SimulatorOptions ReadOptions(const ros::NodeHandle& nh, const ros::NodeHand
   nh.param("robot/lidar/range_noise_stddev_m", l.range_noise_stddev_m, l.range_noise_stddev_m);
   // Simulator: private parameters, config/sim.yaml.
   auto& m = o.motion;
-  pnh.param("motion/max_vel_x_mps", m.max_vel_x_mps, m.max_vel_x_mps);
-  pnh.param("motion/max_vel_y_mps", m.max_vel_y_mps, m.max_vel_y_mps);
-  pnh.param("motion/max_vel_theta_radps", m.max_vel_theta_radps, m.max_vel_theta_radps);
-  pnh.param("motion/acc_lim_x_mps2", m.acc_lim_x_mps2, m.acc_lim_x_mps2);
-  pnh.param("motion/acc_lim_y_mps2", m.acc_lim_y_mps2, m.acc_lim_y_mps2);
-  pnh.param("motion/acc_lim_theta_radps2", m.acc_lim_theta_radps2, m.acc_lim_theta_radps2);
-  pnh.param("motion/cmd_timeout_s", m.cmd_timeout_s, m.cmd_timeout_s);
+  r.Read("motion/max_vel_x_mps", &m.max_vel_x_mps);
+  r.Read("motion/max_vel_y_mps", &m.max_vel_y_mps);
+  r.Read("motion/max_vel_theta_radps", &m.max_vel_theta_radps);
+  r.Read("motion/acc_lim_x_mps2", &m.acc_lim_x_mps2);
+  r.Read("motion/acc_lim_y_mps2", &m.acc_lim_y_mps2);
+  r.Read("motion/acc_lim_theta_radps2", &m.acc_lim_theta_radps2);
+  r.Read("motion/cmd_timeout_s", &m.cmd_timeout_s);
   auto& n = o.odometry;
-  pnh.param("odometry/trans_stddev_per_m", n.trans_stddev_per_m, n.trans_stddev_per_m);
-  pnh.param("odometry/rot_stddev_per_rad", n.rot_stddev_per_rad, n.rot_stddev_per_rad);
-  pnh.param("odometry/rot_stddev_per_m", n.rot_stddev_per_m, n.rot_stddev_per_m);
-  pnh.param("physics_rate_hz", o.physics_rate_hz, o.physics_rate_hz);
-  pnh.param("bin_size_m", o.bin_size_m, o.bin_size_m);
-  pnh.param("start_clearance_m", o.start_clearance_m, o.start_clearance_m);
-  pnh.param("unknown_is_obstacle", o.unknown_is_obstacle, o.unknown_is_obstacle);
+  r.Read("odometry/trans_stddev_per_m", &n.trans_stddev_per_m);
+  r.Read("odometry/rot_stddev_per_rad", &n.rot_stddev_per_rad);
+  r.Read("odometry/rot_stddev_per_m", &n.rot_stddev_per_m);
+  r.Read("physics_rate_hz", &o.physics_rate_hz);
+  r.Read("bin_size_m", &o.bin_size_m);
+  r.Read("start_clearance_m", &o.start_clearance_m);
+  r.Read("unknown_is_obstacle", &o.unknown_is_obstacle);
   int seed = 0;
-  pnh.param("seed", seed, 0);
+  r.Read("seed", &seed);
   o.seed = static_cast<uint64_t>(seed);
   return o;
 }
@@ -88,27 +91,33 @@ bool ParseStartMode(const std::string& s, sim::StartMode* mode) {
 class SimNode {
  public:
   SimNode() : pnh_("~") {
+    ParamReader r(pnh_);
     std::string world_path;
-    if (!pnh_.getParam("world", world_path)) {
+    r.Read("world", &world_path);
+    if (world_path.empty()) {
       throw std::runtime_error("parameter ~world (path to a world YAML) is required");
     }
-    pnh_.param("real_time_factor", real_time_factor_, 0.0);
-    pnh_.param("odom_rate_hz", odom_rate_hz_, 40.0);
-    pnh_.param("lockstep_ack_timeout_s", ack_timeout_s_, 5.0);
-    pnh_.param("min_scan_subscribers", min_scan_subscribers_, 0);
-    pnh_.param<std::string>("frames/world", world_frame_, "world");
-    pnh_.param<std::string>("frames/odom", odom_frame_, "odom");
-    pnh_.param<std::string>("frames/base", base_frame_, "base_link");
-    pnh_.param<std::string>("frames/laser", laser_frame_, "laser_link");
-    pnh_.param<std::string>("frames/map", map_frame_, "map");
-    pnh_.param("fake_localization", fake_localization_, false);
+    r.Read("real_time_factor", &real_time_factor_);
+    r.Read("odom_rate_hz", &odom_rate_hz_);
+    r.Read("lockstep_ack_timeout_s", &ack_timeout_s_);
+    r.Read("min_scan_subscribers", &min_scan_subscribers_);
+    r.Read("frames/world", &world_frame_);
+    r.Read("frames/odom", &odom_frame_);
+    r.Read("frames/base", &base_frame_);
+    r.Read("frames/laser", &laser_frame_);
+    r.Read("frames/map", &map_frame_);
+    r.Read("fake_localization", &fake_localization_);
     std::string start_mode;
-    pnh_.param<std::string>("start_mode", start_mode, "");
+    r.Read("start_mode", &start_mode);
     if (!ParseStartMode(start_mode, &start_mode_)) {
       throw std::runtime_error("~start_mode must be one of '', default, fixed, list, random");
     }
+    std::vector<std::string> ack_topics;
+    r.Read("lockstep_ack_topics", &ack_topics);
+    const sim::SimulatorOptions options = ReadOptions(nh_, r);
+    r.RequireAllUsed("config/sim.yaml");
 
-    sim_ = std::make_unique<sim::Simulator>(grid::LoadWorld(world_path), ReadOptions(nh_, pnh_));
+    sim_ = std::make_unique<sim::Simulator>(grid::LoadWorld(world_path), options);
     if (start_mode_ != sim::StartMode::kWorldDefault) sim_->Reset(start_mode_);
     odom_every_ = std::max(1, static_cast<int>(std::lround(sim_->options().physics_rate_hz /
                                                            std::max(odom_rate_hz_, 1e-3))));
@@ -125,8 +134,6 @@ class SimNode {
       PublishWorldMap();
     }
     cmd_sub_ = nh_.subscribe("cmd_vel", 10, &SimNode::OnCmdVel, this);
-    std::vector<std::string> ack_topics;
-    pnh_.param("lockstep_ack_topics", ack_topics, ack_topics);
     for (const std::string& topic : ack_topics) {
       acks_[topic] = -1.0;
       ack_subs_.push_back(nh_.subscribe<std_msgs::Header>(
@@ -355,7 +362,8 @@ class SimNode {
   int odom_every_ = 2;
   int64_t reset_epoch_ = 0, seen_epoch_ = 0;
   sim::StartMode start_mode_ = sim::StartMode::kWorldDefault;
-  std::string world_frame_, odom_frame_, base_frame_, laser_frame_, map_frame_;
+  std::string world_frame_ = "world", odom_frame_ = "odom", base_frame_ = "base_link";
+  std::string laser_frame_ = "laser_link", map_frame_ = "map";
   bool fake_localization_ = false;
 };
 
@@ -368,6 +376,8 @@ int main(int argc, char** argv) {
     explore::SimNode node;
     node.Run();
   } catch (const std::exception& e) {
+    // stderr directly: the node exits before rosconsole would flush.
+    std::cerr << "explore_sim: " << e.what() << std::endl;
     ROS_FATAL("explore_sim: %s", e.what());
     return 1;
   }

@@ -14,6 +14,7 @@
 #include <visualization_msgs/MarkerArray.h>
 
 #include <cmath>
+#include <iostream>
 #include <mutex>
 #include <set>
 #include <string>
@@ -108,12 +109,7 @@ class SlamNode {
     reader.Read("frames/map", &map_frame_);
     reader.Read("frames/odom", &odom_frame_);
     reader.Read("frames/base", &base_frame_);
-    const std::vector<std::string> unused = reader.Unused();
-    if (!unused.empty()) {
-      std::string list;
-      for (const auto& u : unused) list += " " + u;
-      throw std::runtime_error("unknown parameters (see config/slam.yaml):" + list);
-    }
+    reader.RequireAllUsed("config/slam.yaml");
     slam_ = std::make_unique<slam::Slam>(options_);
 
     map_pub_ = nh_.advertise<nav_msgs::OccupancyGrid>("map", 1, true);
@@ -304,6 +300,8 @@ int main(int argc, char** argv) {
     explore::SlamNode node;
     ros::spin();
   } catch (const std::exception& e) {
+    // stderr directly: the node exits before rosconsole would flush.
+    std::cerr << "explore_slam: " << e.what() << std::endl;
     ROS_FATAL("explore_slam: %s", e.what());
     return 1;
   }

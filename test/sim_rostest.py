@@ -60,7 +60,8 @@ class SimLockstepTest(unittest.TestCase):
 
     @classmethod
     def on_odom(cls, msg: Odometry) -> None:
-        cls.odom = msg
+        with cls.lock:
+            cls.odom = msg
 
     @classmethod
     def on_bumper(cls, msg: Bumper) -> None:
@@ -78,6 +79,23 @@ class SimLockstepTest(unittest.TestCase):
             time.sleep(0.01)
         self.fail(f"fewer than {n} scans in {timeout_s} s")
 
+    def wait_fresh(self, stamp: float, timeout_s: float = 10.0) -> None:
+        """Waits (wall time) until /ground_truth and /odom have delivered messages stamped at or
+        after stamp: their subscriber threads may lag the scan thread that drives the lockstep."""
+        wall_end = time.monotonic() + timeout_s
+        while time.monotonic() < wall_end:
+            with self.lock:
+                truth, odom = self.truth, self.odom
+            if (
+                truth is not None
+                and odom is not None
+                and truth.header.stamp.to_sec() >= stamp - 1e-9
+                and odom.header.stamp.to_sec() >= stamp - 1e-9
+            ):
+                return
+            time.sleep(0.01)
+        self.fail(f"no /ground_truth and /odom at {stamp} s within {timeout_s} s")
+
     def test_1_scans_at_the_lidar_rate_without_gaps(self) -> None:
         stamps = self.wait_scans(40)
         gaps = [b - a for a, b in zip(stamps, stamps[1:], strict=False)]
@@ -91,7 +109,8 @@ class SimLockstepTest(unittest.TestCase):
     def test_2_reset_puts_the_robot_at_the_pose(self) -> None:
         res = self.reset(mode="fixed", pose=Pose2D(x=-2.0, y=-0.2, theta=0.7), seed=-1)
         self.assertTrue(res.success, res.message)
-        self.wait_scans(3)
+        stamps = self.wait_scans(3)
+        self.wait_fresh(stamps[-1])
         with self.lock:
             p = self.truth.pose.pose
         self.assertAlmostEqual(p.position.x, -2.0, places=4)
@@ -116,7 +135,7 @@ class SimLockstepTest(unittest.TestCase):
         SimLockstepTest.cmd.linear.x = 0.6
         self.wait_scans(40)  # 5 s of sim time: enough to reach the wall 0.9 m away and push
         SimLockstepTest.cmd = Twist()
-        self.wait_scans(2)
+        self.wait_fresh(self.wait_scans(2)[-1])
         self.assertTrue(self.bumper_front, "front bumper never raised")
         self.assertLessEqual(self.max_x, WALL_FACE_X - HULL_HALF_LENGTH + 1e-3)
         self.assertGreater(self.max_x, WALL_FACE_X - HULL_HALF_LENGTH - 0.02)

@@ -39,7 +39,6 @@ using ros_bridge::PoseOf;
 using ros_bridge::QuaternionOf;
 using ros_bridge::YawOf;
 
-#define EXPLORE_PARAM(nh, prefix, s, field) (nh).param(prefix #field, (s).field, (s).field)
 
 nav::CostmapOptions ReadCostmapOptions(ParamReader& r, const sim::FootprintOptions& fp) {
   nav::CostmapOptions o;
@@ -106,22 +105,13 @@ nav::teb::TebOptions ReadTebOptions(ParamReader& r, const sim::FootprintOptions&
   return o;
 }
 
-sim::FootprintOptions ReadFootprint(const ros::NodeHandle& nh) {
-  sim::FootprintOptions f;
-  EXPLORE_PARAM(nh, "robot/footprint/", f, length_m);
-  EXPLORE_PARAM(nh, "robot/footprint/", f, width_m);
-  EXPLORE_PARAM(nh, "robot/footprint/", f, bumper_offset_m);
-  EXPLORE_PARAM(nh, "robot/footprint/", f, bumper_width_m);
-  return f;
-}
-
 class NavNode {
  public:
   NavNode()
       : pnh_("~"),
         tf_listener_(tf_buffer_),
         server_(nh_, "move_base", false) {
-    const sim::FootprintOptions fp = ReadFootprint(nh_);
+    const sim::FootprintOptions fp = ros_bridge::ReadRobotModel(nh_).footprint;
     ParamReader r(pnh_);
     costmap_ = std::make_unique<nav::Costmap>(ReadCostmapOptions(r, fp));
     astar_ = std::make_unique<nav::AStarPlanner>(ReadAStarOptions(r));

@@ -9,6 +9,8 @@
 #include <string>
 #include <vector>
 
+#include "explore/sim/robot_model.hpp"
+
 namespace explore::ros_bridge {
 
 /// Reads private parameters into option fields and remembers every key it read, so keys that
@@ -44,6 +46,29 @@ class ParamReader {
   ros::NodeHandle pnh_;
   std::set<std::string> used_;
 };
+
+/// The robot's geometry and lidar from the /robot namespace (config/robot.yaml, loaded by
+/// launch/robot.launch): the one source the simulator, SLAM and navigation share.
+inline sim::RobotModel ReadRobotModel(const ros::NodeHandle& nh) {
+  sim::RobotModel m;
+  auto& f = m.footprint;
+  nh.param("robot/footprint/length_m", f.length_m, f.length_m);
+  nh.param("robot/footprint/width_m", f.width_m, f.width_m);
+  nh.param("robot/footprint/bumper_offset_m", f.bumper_offset_m, f.bumper_offset_m);
+  nh.param("robot/footprint/bumper_width_m", f.bumper_width_m, f.bumper_width_m);
+  auto& l = m.lidar;
+  nh.param("robot/lidar/mount_x_m", l.mount_x_m, l.mount_x_m);
+  nh.param("robot/lidar/mount_y_m", l.mount_y_m, l.mount_y_m);
+  nh.param("robot/lidar/mount_z_m", l.mount_z_m, l.mount_z_m);
+  nh.param("robot/lidar/mount_yaw_rad", l.mount_yaw_rad, l.mount_yaw_rad);
+  nh.param("robot/lidar/num_beams", l.num_beams, l.num_beams);
+  nh.param("robot/lidar/fov_rad", l.fov_rad, l.fov_rad);
+  nh.param("robot/lidar/min_range_m", l.min_range_m, l.min_range_m);
+  nh.param("robot/lidar/max_range_m", l.max_range_m, l.max_range_m);
+  nh.param("robot/lidar/rate_hz", l.rate_hz, l.rate_hz);
+  nh.param("robot/lidar/range_noise_stddev_m", l.range_noise_stddev_m, l.range_noise_stddev_m);
+  return m;
+}
 
 }  // namespace explore::ros_bridge
 

@@ -35,23 +35,7 @@ using ros_bridge::QuaternionOf;
 
 sim::SimulatorOptions ReadOptions(const ros::NodeHandle& nh, ParamReader& r) {
   sim::SimulatorOptions o;
-  // Robot geometry: the /robot namespace, loaded from config/robot.yaml (one source).
-  auto& f = o.robot.footprint;
-  nh.param("robot/footprint/length_m", f.length_m, f.length_m);
-  nh.param("robot/footprint/width_m", f.width_m, f.width_m);
-  nh.param("robot/footprint/bumper_offset_m", f.bumper_offset_m, f.bumper_offset_m);
-  nh.param("robot/footprint/bumper_width_m", f.bumper_width_m, f.bumper_width_m);
-  auto& l = o.robot.lidar;
-  nh.param("robot/lidar/mount_x_m", l.mount_x_m, l.mount_x_m);
-  nh.param("robot/lidar/mount_y_m", l.mount_y_m, l.mount_y_m);
-  nh.param("robot/lidar/mount_z_m", l.mount_z_m, l.mount_z_m);
-  nh.param("robot/lidar/mount_yaw_rad", l.mount_yaw_rad, l.mount_yaw_rad);
-  nh.param("robot/lidar/num_beams", l.num_beams, l.num_beams);
-  nh.param("robot/lidar/fov_rad", l.fov_rad, l.fov_rad);
-  nh.param("robot/lidar/min_range_m", l.min_range_m, l.min_range_m);
-  nh.param("robot/lidar/max_range_m", l.max_range_m, l.max_range_m);
-  nh.param("robot/lidar/rate_hz", l.rate_hz, l.rate_hz);
-  nh.param("robot/lidar/range_noise_stddev_m", l.range_noise_stddev_m, l.range_noise_stddev_m);
+  o.robot = ros_bridge::ReadRobotModel(nh);
   // Simulator: private parameters, config/sim.yaml.
   auto& m = o.motion;
   r.Read("motion/max_vel_x_mps", &m.max_vel_x_mps);

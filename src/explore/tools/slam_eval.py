@@ -408,13 +408,9 @@ def run_slam(
 
 def write_map_png(grid: Any, path: Path) -> None:
     """Occupancy grid as a grey PNG (white free, black occupied, grey unknown), north up."""
-    from PIL import Image
+    from explore.render import save_map_png
 
-    cells = np.asarray(grid.cells)
-    img = np.full(cells.shape, 205, dtype=np.uint8)
-    known = cells >= 0
-    img[known] = (255 - cells[known].astype(np.int32) * 255 // 100).astype(np.uint8)
-    Image.fromarray(np.flipud(img)).save(path)
+    save_map_png(np.asarray(grid.cells), path)
 
 
 def build_parser() -> argparse.ArgumentParser:

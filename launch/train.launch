@@ -1,0 +1,54 @@
+<launch>
+  <!-- Training through the ROS graph (thesis figure 4.10): simulator in lockstep, robot model,
+       SLAM, navigation (move_base) and the decision node in train mode. The launch exits once
+       `steps` decisions are done (the decision node is required); every `checkpoint_every`
+       episodes and at shutdown it writes run_dir/checkpoint.pt, and resume:=true continues it.
+         roslaunch explore train.launch world:=simple steps:=10000 run_dir:=runs/simple -->
+  <arg name="world" default="simple" doc="shipped world name, or use world_yaml"/>
+  <arg name="world_yaml" default="$(find explore)/worlds/$(arg world).yaml"/>
+  <arg name="mode" default="train" doc="train | eval (greedy, no learning: use eval.launch)"/>
+  <arg name="reward" default="" doc="entropy | known_points; empty: config/agent.yaml's"/>
+  <arg name="network" default="" doc="thesis_cnn | resnet; empty: config/agent.yaml's"/>
+  <arg name="agent_config" default="$(find explore)/config/agent.yaml"/>
+  <arg name="steps" default="10000" doc="decisions in total, then the launch exits"/>
+  <arg name="episodes" default="0" doc="episodes in total, then the launch exits; 0 = no limit"/>
+  <arg name="seed" default="0" doc="agent and simulator seed"/>
+  <arg name="run_dir" default="$(env HOME)/.ros/explore/train_$(arg world)"
+       doc="logs, checkpoints, TensorBoard, PNGs"/>
+  <arg name="resume" default="false" doc="continue from run_dir/checkpoint.pt"/>
+  <arg name="checkpoint" default="" doc="eval: the trained checkpoint"/>
+  <arg name="checkpoint_every" default="50" doc="episodes between checkpoints"/>
+  <arg name="render_every" default="50" doc="episodes between PNGs of the final map"/>
+  <arg name="start_mode" default="" doc="'' world default | list | random start poses"/>
+  <arg name="real_time_factor" default="0.0" doc="0 = lockstep, as fast as the nodes allow"/>
+  <arg name="rviz" default="false"/>
+  <arg name="record" default="false" doc="bag of the run in run_dir (launch/record.launch)"/>
+
+  <include file="$(find explore)/launch/sim_nav.launch">
+    <arg name="world_yaml" value="$(arg world_yaml)"/>
+    <arg name="map" value="slam"/>
+    <arg name="real_time_factor" value="$(arg real_time_factor)"/>
+    <arg name="seed" value="$(arg seed)"/>
+    <arg name="rviz" value="$(arg rviz)"/>
+  </include>
+  <node pkg="explore" type="explore_decision" name="explore_decision" output="screen"
+        required="true">
+    <param name="mode" value="$(arg mode)"/>
+    <param name="world" value="$(arg world_yaml)"/>
+    <param name="agent_config" value="$(arg agent_config)"/>
+    <param name="reward" value="$(arg reward)"/>
+    <param name="network" value="$(arg network)"/>
+    <param name="seed" value="$(arg seed)"/>
+    <param name="steps" value="$(arg steps)"/>
+    <param name="episodes" value="$(arg episodes)"/>
+    <param name="run_dir" value="$(arg run_dir)"/>
+    <param name="resume" value="$(arg resume)"/>
+    <param name="checkpoint" value="$(arg checkpoint)"/>
+    <param name="checkpoint_every" value="$(arg checkpoint_every)"/>
+    <param name="render_every" value="$(arg render_every)"/>
+    <param name="start_mode" value="$(arg start_mode)"/>
+  </node>
+  <include if="$(arg record)" file="$(find explore)/launch/record.launch">
+    <arg name="prefix" value="$(arg run_dir)/$(arg mode)"/>
+  </include>
+</launch>

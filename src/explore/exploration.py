@@ -1,0 +1,230 @@
+"""One exploration episode, the same for every backend (thesis figure 4.10).
+
+A backend moves a robot and maps: the ROS graph (`explore.nodes.decision.RosBackend`: simulator
+or robot, SLAM and move_base) or the in-process core (`explore.env`). `Episode` turns what it
+reports into states, rewards and the metrics of thesis 4.3.2 with the code of
+`explore.decision`, so the learner never knows which backend it drives.
+
+    ep = Episode(cfg, backend)
+    s = ep.start()                      # backend.reset(); uint8 state [C, n, n]
+    s2, result, info = ep.step(action)  # goal by eq. 3.16-3.17, navigate, reward eq. 3.8-3.12
+
+Frames: everything is in the SLAM's map frame, whose origin is the robot's pose when the
+episode began (the map starts where the robot does). The state window and the action grid are
+centred there and fixed for the episode (`Window.centered`), the same in training and on a real
+robot, where the extent of the building is unknown. Metrics: L and R are the distance driven
+and the angle turned by odometry, S = k1 L + k2 R, rho = known free area / the ground-truth
+free area reachable from the start (None without ground truth), eta = entropy reduction / S.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any, Protocol
+
+import numpy as np
+from scipy import ndimage
+
+from explore.decision import (
+    TARGET_NAMES,
+    ActionSpace,
+    AgentConfig,
+    StepResult,
+    Window,
+    completion_ratio,
+    encode_state,
+    exploration_rate,
+    map_entropy,
+    step_limit,
+    step_reward,
+)
+from explore.decision.rewards import Outcome
+
+
+@dataclass
+class MapView:
+    """An occupancy grid: int8 [H, W], row 0 at the minimum y, -1 unknown, 0..100 occupied."""
+
+    grid: np.ndarray
+    resolution_m: float
+    origin_xy_m: tuple[float, float]  # map-frame position of cell (0, 0)'s outer corner [m]
+
+
+@dataclass
+class Observation:
+    map: MapView
+    pose: tuple[float, float, float]  # robot (x, y, yaw) in the map frame [m, m, rad]
+    sim_time_s: float = 0.0  # backend clock (sim time; wall time on a robot) [s]
+
+
+@dataclass
+class NavResult:
+    """How one goal went. status: "succeeded", "failed" (aborted, timed out) or "collision"."""
+
+    status: str
+    reason: str = ""
+    length_m: float = 0.0  # distance driven by odometry [m]
+    rotation_rad: float = 0.0  # total absolute angle turned by odometry [rad]
+    duration_s: float = 0.0  # backend time the goal took [s]
+    trajectory: list[tuple[float, float]] = field(default_factory=list)  # map frame [m]
+
+
+class Backend(Protocol):
+    """What an episode needs from a robot, real or simulated."""
+
+    world_name: str  # selects the completion ratio of agent.yaml
+
+    def reset(self) -> Observation:
+        """Start a new episode: robot at a start pose at rest, an empty SLAM map."""
+
+    def navigate(self, goal: tuple[float, float, float]) -> tuple[NavResult, Observation]:
+        """Drive to goal (map frame) through the planner; the result and the map after it."""
+
+    def truth_free_area_m2(self) -> float | None:
+        """Ground-truth free area reachable from this episode's start [m^2]; None on a robot."""
+
+    def completion_ratio(self) -> float | None:
+        """The world's own rho threshold (its YAML), or None to use agent.yaml's default."""
+
+    def step_limit(self) -> int | None:
+        """The world's own step limit, or None for agent.yaml's."""
+
+
+def n_actions(cfg: AgentConfig) -> int:
+    """Size of the action grid: fixed by the window, whatever the map (eq. 3.3)."""
+    return ActionSpace(cfg, Window.centered(cfg, (0.0, 0.0))).n
+
+
+def reachable_free_area_m2(
+    grid: np.ndarray, resolution_m: float, origin_xy_m: tuple[float, float], start_xy_m
+) -> float:
+    """Area of the 8-connected free region (value 0) holding start_xy_m [m^2].
+
+    If the start cell is not free (a pose between cells), the nearest free cell's region is
+    used. grid: the world's int8 ground truth.
+    """
+    free = grid == 0
+    if not free.any():
+        raise ValueError("the world has no free cells")
+    labels, _ = ndimage.label(free, structure=np.ones((3, 3), bool))
+    col = int(math.floor((start_xy_m[0] - origin_xy_m[0]) / resolution_m))
+    row = int(math.floor((start_xy_m[1] - origin_xy_m[1]) / resolution_m))
+    inside = 0 <= row < grid.shape[0] and 0 <= col < grid.shape[1]
+    if not inside or labels[row, col] == 0:
+        rows, cols = np.nonzero(free)
+        i = int(np.argmin((rows - row) ** 2 + (cols - col) ** 2))
+        row, col = int(rows[i]), int(cols[i])
+    return float(np.count_nonzero(labels == labels[row, col]) * resolution_m**2)
+
+
+class Episode:
+    """The decision loop's bookkeeping for one backend; see the module docstring."""
+
+    def __init__(self, cfg: AgentConfig, backend: Backend) -> None:
+        self.cfg = cfg
+        self.backend = backend
+        self.obs: Observation | None = None
+
+    def start(self) -> np.ndarray:
+        """Reset the backend and return the first state."""
+        self.obs = self.backend.reset()
+        self.window = Window.centered(self.cfg, self.obs.pose[:2])
+        self.actions = ActionSpace(self.cfg, self.window)
+        self.truth_area_m2 = self.backend.truth_free_area_m2()
+        self.rho_done = completion_ratio(
+            self.cfg, self.backend.world_name, self.backend.completion_ratio()
+        )
+        self.step_limit = step_limit(self.cfg, self.backend.step_limit())
+        self.t = 0
+        self.history: list[tuple[float, float]] = [self.obs.pose[:2]]
+        self.trajectory: list[tuple[float, float]] = [self.obs.pose[:2]]
+        self.goals: list[tuple[float, float, str]] = []
+        self.length_m = self.rotation_rad = self.path_cost = 0.0
+        self.ret = 0.0
+        m = self.obs.map
+        self.entropy0 = map_entropy(m.grid, m.resolution_m, self.cfg.reward.cell_entropy)
+        self.entropy_reduction = 0.0
+        self.start_time_s = self.obs.sim_time_s
+        return self.state()
+
+    def state(self) -> np.ndarray:
+        m = self.obs.map
+        return encode_state(
+            m.grid,
+            m.resolution_m,
+            m.origin_xy_m,
+            self.obs.pose,
+            self.history,
+            self.cfg,
+            self.window,
+        )
+
+    def valid_mask(self) -> np.ndarray:
+        m = self.obs.map
+        return self.actions.valid_mask(m.grid, m.resolution_m, m.origin_xy_m)
+
+    def rho(self) -> float | None:
+        if self.truth_area_m2 is None:
+            return None
+        m = self.obs.map
+        return exploration_rate(
+            m.grid, m.resolution_m, self.truth_area_m2, self.cfg.grid.occupied_threshold
+        )
+
+    def step(self, action: int) -> tuple[np.ndarray, StepResult, dict[str, Any]]:
+        """One decision: goal of action, navigate if the target is valid, reward and metrics."""
+        before = self.obs
+        m = before.map
+        goal = self.actions.goal(action, before.pose)
+        target = TARGET_NAMES[
+            int(self.actions.classify(m.grid, m.resolution_m, m.origin_xy_m)[action])
+        ]
+        if target == "valid":
+            nav, self.obs = self.backend.navigate(goal)
+        else:
+            nav = NavResult("succeeded", reason=f"target {target}: not sent")
+        after = self.obs.map
+        if after.resolution_m != m.resolution_m:
+            raise ValueError("the map resolution changed within an episode")
+        rho = self.rho()
+        # The entropy reduction counts known cells, so the two grids may differ in extent.
+        result = step_reward(
+            self.cfg,
+            m.grid,
+            after.grid,
+            m.resolution_m,
+            target=target,
+            nav=nav.status,
+            length_m=nav.length_m,
+            rotation_rad=nav.rotation_rad,
+            rho=rho,
+            completion_ratio=self.rho_done,
+            step=self.t,
+            step_limit=self.step_limit,
+        )
+        self.t += 1
+        self.length_m += nav.length_m
+        self.rotation_rad += nav.rotation_rad
+        self.path_cost += result.path_cost
+        self.entropy_reduction += result.entropy_reduction
+        self.ret += result.reward
+        self.history.append(self.obs.pose[:2])
+        self.trajectory += nav.trajectory or [self.obs.pose[:2]]
+        self.goals.append((goal[0], goal[1], target))
+        info = {
+            "goal": goal,
+            "target": target,
+            "nav": nav.status,
+            "nav_reason": nav.reason,
+            "outcome": str(result.outcome),
+            "rho": rho,
+            "path_length_m": self.length_m,
+            "rotation_rad": self.rotation_rad,
+            "path_cost": self.path_cost,
+            "entropy_reduction": self.entropy_reduction,
+            "efficiency": self.entropy_reduction / self.path_cost if self.path_cost > 0 else 0.0,
+            "collision": result.outcome is Outcome.COLLISION,
+            "sim_time_s": self.obs.sim_time_s - self.start_time_s,
+        }
+        return self.state(), result, info

@@ -1,0 +1,373 @@
+"""explore_decision: the decision module as a rospy node (thesis 3.3, figure 4.10).
+
+Reads `/map` (the SLAM's OccupancyGrid), the pose from tf map -> base_link, `/odom` (distance
+and angle driven) and `/bumper`; sends each goal through the `move_base` action and waits for
+its result with a timeout in ROS time (sim time in simulation); between episodes it resets the
+simulator (`/explore_sim/reset`) and the SLAM (`/explore_slam/reset`) through their services,
+never by restarting nodes. The loop itself (state, reward, learning, run folder, checkpoints)
+is `explore.training.Run`, shared with the in-process backend.
+
+Publishes `~goal` (PoseStamped), `~state` (Image, the network input as RGB, north up),
+`~q_values` (Image 32FC1 over the action grid) and `~episode` (String, the episode's JSON line).
+Private parameters: see PARAMS below and launch/train.launch; an unknown one is an error.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+import threading
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from explore import _core, config
+from explore.decision import load_agent_config
+from explore.decision.config import AGENT_YAML
+from explore.exploration import MapView, NavResult, Observation, reachable_free_area_m2
+from explore.training import Interrupted, Run, RunOptions
+
+# name: (default, meaning). Times are ROS time (sim time when use_sim_time).
+PARAMS: dict[str, tuple[Any, str]] = {
+    "mode": ("train", "train | eval | deploy"),
+    "world": ("", "world YAML the simulator runs (ground truth for rho); empty on a robot"),
+    "agent_config": (str(AGENT_YAML), "agent.yaml to read"),
+    "reward": ("", "overrides reward.kind (entropy | known_points); empty keeps agent.yaml's"),
+    "network": ("", "overrides network (thesis_cnn | resnet); empty keeps agent.yaml's"),
+    "seed": (0, "agent seed (network init, exploration, replay)"),
+    "steps": (10000, "train: total decisions, then the node exits"),
+    "episodes": (0, "total episodes, then the node exits; 0 = no limit (eval/deploy: 1)"),
+    "run_dir": ("", "run folder (logs, checkpoints, TensorBoard); required"),
+    "resume": (False, "train: continue from run_dir/checkpoint.pt"),
+    "checkpoint": ("", "eval/deploy: the trained checkpoint to load"),
+    "checkpoint_every": (50, "episodes between checkpoints (one is also written at shutdown)"),
+    "render_every": (50, "episodes between PNGs of the final map; 0 = never"),
+    "start_mode": ("", "simulator reset mode: '' world default | list | random"),
+    "goal_timeout_s": (120.0, "a goal not reached in this much ROS time is cancelled [s]"),
+    "map_wait_s": (1.5, "after a goal, wait this long for the map to catch up [s]"),
+    "startup_timeout_s": (60.0, "wall time to wait for move_base, /map and tf [s]"),
+    "reset_services": (True, "reset simulator and SLAM between episodes (false on a robot)"),
+    "map_frame": ("map", "frame of /map and of the goals"),
+    "base_frame": ("base_link", "the robot's frame"),
+}
+
+
+def read_params() -> dict[str, Any]:
+    import rospy
+
+    given = rospy.get_param("~", {})
+    unknown = sorted(set(given) - set(PARAMS))
+    if unknown:
+        raise ValueError(
+            "unknown parameters: "
+            + ", ".join(f"~{k}" for k in unknown)
+            + f" (known: {', '.join(sorted(PARAMS))})"
+        )
+    out = {}
+    for key, (default, _) in PARAMS.items():
+        value = given.get(key, default)
+        if isinstance(default, bool) and not isinstance(value, bool):
+            raise ValueError(f"~{key}: expected true or false, got {value!r}")
+        out[key] = type(default)(value)
+    return out
+
+
+def _yaw(q) -> float:
+    return math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
+
+
+def _status_name(state: int) -> str:
+    from actionlib_msgs.msg import GoalStatus
+
+    names = {getattr(GoalStatus, n): n for n in dir(GoalStatus) if n.isupper()}
+    return names.get(state, str(state))
+
+
+def _wrap(a: float) -> float:
+    return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
+class RosBackend:
+    """The Backend of explore.exploration over the ROS graph (simulated or real)."""
+
+    def __init__(self, p: dict[str, Any]) -> None:
+        import actionlib
+        import rospy
+        import tf2_ros
+        from geometry_msgs.msg import PoseStamped
+        from move_base_msgs.msg import MoveBaseAction
+        from nav_msgs.msg import OccupancyGrid, Odometry
+        from std_msgs.msg import String
+
+        from explore.msg import Bumper
+
+        self.p = p
+        self.world = _core.load_world(str(config.resolve_world(p["world"]))) if p["world"] else None
+        self.world_name = Path(p["world"]).stem if p["world"] else "robot"
+        self.lock = threading.Lock()
+        self.map_msg = None
+        self.map_seq = 0
+        self.odom_prev: tuple[float, float, float] | None = None
+        self.length_m = self.rotation_rad = 0.0
+        self.bumped = False
+        self.trajectory: list[tuple[float, float]] = []
+        self.start_xy = (0.0, 0.0)
+
+        self.tf = tf2_ros.Buffer(rospy.Duration(30.0))
+        self.tf_listener = tf2_ros.TransformListener(self.tf)
+        rospy.Subscriber("map", OccupancyGrid, self._on_map, queue_size=1)
+        rospy.Subscriber("odom", Odometry, self._on_odom, queue_size=50)
+        rospy.Subscriber("bumper", Bumper, self._on_bumper, queue_size=50)
+        from sensor_msgs.msg import Image
+
+        self.goal_pub = rospy.Publisher("~goal", PoseStamped, queue_size=1, latch=True)
+        self.episode_pub = rospy.Publisher("~episode", String, queue_size=10)
+        self.state_pub = rospy.Publisher("~state", Image, queue_size=1)
+        self.q_pub = rospy.Publisher("~q_values", Image, queue_size=1)
+        self.client = actionlib.SimpleActionClient("move_base", MoveBaseAction)
+        deadline = time.monotonic() + p["startup_timeout_s"]
+        # Wall-clock waits: in lockstep, sim time races ahead while nothing is driving.
+        while not self.client.wait_for_server(rospy.Duration(0.1)):
+            self._check_deadline(deadline, "the move_base action server")
+        self.sim_reset = self.slam_reset = None
+        if p["reset_services"]:
+            from std_srvs.srv import Empty
+
+            from explore.srv import ResetSim
+
+            for name in ("/explore_sim/reset", "/explore_slam/reset"):
+                try:
+                    rospy.wait_for_service(name, timeout=max(1.0, deadline - time.monotonic()))
+                except rospy.ROSException as e:
+                    raise RuntimeError(f"service {name} did not come up: {e}") from e
+            self.sim_reset = rospy.ServiceProxy("/explore_sim/reset", ResetSim)
+            self.slam_reset = rospy.ServiceProxy("/explore_slam/reset", Empty)
+
+    @staticmethod
+    def _check_deadline(deadline: float, what: str) -> None:
+        import rospy
+
+        if rospy.is_shutdown():
+            raise Interrupted()
+        if time.monotonic() > deadline:
+            raise RuntimeError(f"explore_decision: timed out waiting for {what}")
+
+    # -- subscriptions -----------------------------------------------------------------------
+
+    def _on_map(self, msg) -> None:
+        with self.lock:
+            self.map_msg = msg
+            self.map_seq += 1
+
+    def _on_odom(self, msg) -> None:
+        p = msg.pose.pose
+        cur = (p.position.x, p.position.y, _yaw(p.orientation))
+        with self.lock:
+            if self.odom_prev is not None:
+                step = math.hypot(cur[0] - self.odom_prev[0], cur[1] - self.odom_prev[1])
+                if step < 1.0:  # a jump is a reset, not motion
+                    self.length_m += step
+                    self.rotation_rad += abs(_wrap(cur[2] - self.odom_prev[2]))
+            self.odom_prev = cur
+
+    def _on_bumper(self, msg) -> None:
+        if msg.front or msg.rear:
+            with self.lock:
+                self.bumped = True
+
+    def _on_feedback(self, fb) -> None:
+        p = fb.base_position.pose.position
+        with self.lock:
+            self.trajectory.append((p.x, p.y))
+
+    # -- Backend -----------------------------------------------------------------------------
+
+    def truth_free_area_m2(self) -> float | None:
+        if self.world is None or self.p["mode"] == "deploy":
+            return None
+        m = self.world.map
+        return reachable_free_area_m2(
+            m.cells, m.resolution_m, (m.origin_x_m, m.origin_y_m), self.start_xy
+        )
+
+    def completion_ratio(self) -> float | None:
+        return self.world.completion_ratio if self.world is not None else None
+
+    def step_limit(self) -> int | None:
+        return self.world.step_limit if self.world is not None else None
+
+    def reset(self) -> Observation:
+        import rospy
+        from geometry_msgs.msg import Pose2D
+
+        if self.sim_reset is not None:
+            res = self.sim_reset(mode=self.p["start_mode"], pose=Pose2D(), seed=-1)
+            if not res.success:
+                raise RuntimeError(f"/explore_sim/reset failed: {res.message}")
+            self.start_xy = (res.pose.x, res.pose.y)
+            t_reset = rospy.Time.now()
+            self.slam_reset()
+        else:
+            t_reset = rospy.Time(0)
+            if self.world is not None:
+                self.start_xy = (0.0, 0.0)
+        with self.lock:
+            self.odom_prev = None
+        return self._observe(after=t_reset, wait_s=None)
+
+    def navigate(self, goal: tuple[float, float, float]) -> tuple[NavResult, Observation]:
+        import rospy
+        from actionlib_msgs.msg import GoalStatus
+        from geometry_msgs.msg import PoseStamped, Quaternion
+        from move_base_msgs.msg import MoveBaseGoal
+
+        target = PoseStamped()
+        target.header.frame_id = self.p["map_frame"]
+        target.header.stamp = rospy.Time.now()
+        target.pose.position.x, target.pose.position.y = goal[0], goal[1]
+        target.pose.orientation = Quaternion(0.0, 0.0, math.sin(goal[2] / 2), math.cos(goal[2] / 2))
+        self.goal_pub.publish(target)
+        with self.lock:
+            self.length_m = self.rotation_rad = 0.0
+            self.bumped = False
+            self.trajectory = []
+        t0 = rospy.Time.now()
+        self.client.send_goal(MoveBaseGoal(target_pose=target), feedback_cb=self._on_feedback)
+        finished = self.client.wait_for_result(rospy.Duration(self.p["goal_timeout_s"]))
+        if rospy.is_shutdown():
+            raise Interrupted()
+        if not finished:
+            self.client.cancel_goal()
+            self.client.wait_for_result(rospy.Duration(2.0))
+            status, reason = "failed", "timed out"
+        else:
+            state = self.client.get_state()
+            reason = self.client.get_goal_status_text()
+            if state == GoalStatus.SUCCEEDED:
+                status = "succeeded"
+            else:
+                status = "collision" if "collision" in reason else "failed"
+                reason = f"{_status_name(state)}: {reason}"
+        t_end = rospy.Time.now()
+        with self.lock:
+            if self.bumped and status != "succeeded":
+                status = "collision"
+            nav = NavResult(
+                status,
+                reason,
+                self.length_m,
+                self.rotation_rad,
+                (t_end - t0).to_sec(),
+                list(self.trajectory),
+            )
+        return nav, self._observe(after=t_end, wait_s=self.p["map_wait_s"])
+
+    def _observe(self, after, wait_s: float | None) -> Observation:
+        """The first map stamped after `after` (or, past wait_s of ROS time, the latest one),
+        and the pose from tf at that time or later."""
+        import rospy
+
+        deadline = time.monotonic() + self.p["startup_timeout_s"]
+        t_wait = rospy.Time.now()
+        while True:
+            with self.lock:
+                msg = self.map_msg
+            fresh = msg is not None and msg.header.stamp > after
+            waited = wait_s is not None and (rospy.Time.now() - t_wait).to_sec() >= wait_s
+            if fresh or (msg is not None and waited):
+                break
+            self._check_deadline(deadline, "a map on /map")
+            time.sleep(0.005)
+        pose = self._pose(msg.header.stamp, deadline)
+        info = msg.info
+        grid = np.asarray(msg.data, np.int8).reshape(info.height, info.width)
+        view = MapView(grid, info.resolution, (info.origin.position.x, info.origin.position.y))
+        return Observation(view, pose, rospy.Time.now().to_sec())
+
+    def _pose(self, not_before, deadline: float) -> tuple[float, float, float]:
+        import rospy
+        import tf2_ros
+
+        while True:
+            try:
+                tf = self.tf.lookup_transform(
+                    self.p["map_frame"], self.p["base_frame"], rospy.Time(0)
+                )
+                if tf.header.stamp >= not_before:
+                    t = tf.transform
+                    return (t.translation.x, t.translation.y, _yaw(t.rotation))
+            except (
+                tf2_ros.LookupException,
+                tf2_ros.ExtrapolationException,
+                tf2_ros.ConnectivityException,
+            ):
+                pass
+            self._check_deadline(deadline, f"tf {self.p['map_frame']} -> {self.p['base_frame']}")
+            time.sleep(0.005)
+
+    def publish_episode(self, record: dict[str, Any]) -> None:
+        from std_msgs.msg import String
+
+        self.episode_pub.publish(String(json.dumps(record)))
+
+    def publish_decision(self, run: Run, state: np.ndarray, action: int, info: dict) -> None:
+        """~state as RGB (occupancy, frontier, pose) and ~q_values over the action grid."""
+        if self.state_pub.get_num_connections() > 0:
+            rgb = np.ascontiguousarray(np.flipud(np.moveaxis(state[:3], 0, -1)))
+            self.state_pub.publish(_image(rgb, "rgb8"))
+        if self.q_pub.get_num_connections() > 0:
+            actions = run.episode_runner.actions
+            q = run.agent.q_values(state).reshape(actions.ny, actions.nx)
+            self.q_pub.publish(_image(np.ascontiguousarray(np.flipud(q), np.float32), "32FC1"))
+
+
+def _image(a: np.ndarray, encoding: str):
+    import rospy
+    from sensor_msgs.msg import Image
+
+    msg = Image(height=a.shape[0], width=a.shape[1], encoding=encoding, is_bigendian=0)
+    msg.header.stamp = rospy.Time.now()
+    msg.step = a.strides[0]
+    msg.data = a.tobytes()
+    return msg
+
+
+def main(argv: list[str] | None = None) -> int:
+    import rospy
+
+    rospy.init_node("explore_decision", argv=argv)
+    try:
+        p = read_params()
+        if not p["run_dir"]:
+            raise ValueError("~run_dir is required")
+        overrides = {k: p[k] for k in ("network",) if p[k]}
+        if p["reward"]:
+            overrides["reward.kind"] = p["reward"]
+        cfg = load_agent_config(p["agent_config"], **overrides)
+        options = RunOptions(
+            run_dir=Path(p["run_dir"]),
+            mode=p["mode"],
+            steps=p["steps"],
+            episodes=p["episodes"],
+            resume=p["resume"],
+            checkpoint=Path(p["checkpoint"]) if p["checkpoint"] else None,
+            checkpoint_every=p["checkpoint_every"],
+            render_every=p["render_every"],
+            seed=p["seed"],
+        )
+        backend = RosBackend(p)
+        run = Run(options, cfg, backend)
+        run.on_episode = backend.publish_episode
+        run.on_decision = backend.publish_decision
+        run.run()
+    except Interrupted:
+        return 0
+    except Exception as e:  # a clear one-line reason, then a non-zero exit
+        print(f"explore_decision: {type(e).__name__}: {e}", file=sys.stderr, flush=True)
+        rospy.logfatal(f"explore_decision: {e}")
+        return 1
+    rospy.signal_shutdown("done")
+    return 0

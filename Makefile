@@ -1,6 +1,7 @@
 # explore: one-command setup, build and test. See README.md.
 #   make setup   install Debian packages, create .venv, build the catkin workspace ws/ (idempotent)
 #   make test    gtest + pytest + rostest; fails if any test fails or if none ran
+#   make train   roslaunch explore train.launch on simple (runs/train_simple; RESUME=true continues)
 #   make demo    the simulator with rviz, driven by keyboard teleop in this terminal
 #   make lint    ruff on the Python code
 SHELL := /bin/bash
@@ -77,6 +78,10 @@ demo: build
 	@$(WS)/devel/env.sh roslaunch explore sim.launch rviz:=true world:=$(or $(WORLD),simple) & \
 	  launch=$$!; trap 'kill -INT $$launch; wait $$launch' EXIT; sleep 3; \
 	  $(WS)/devel/env.sh rosrun explore teleop
+
+train: build
+	$(WS)/devel/env.sh roslaunch explore train.launch world:=$(or $(WORLD),simple) \
+	  run_dir:=$(ROOT)/runs/train_$(or $(WORLD),simple) resume:=$(or $(RESUME),false) $(TRAIN_ARGS)
 
 clean:
 	rm -rf $(WS)

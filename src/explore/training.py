@@ -197,6 +197,8 @@ class Run:
             "loss": float(np.mean(losses)) if losses else None,
             "wall_time_s": time.monotonic() - wall0,
             "sim_time_s": info["sim_time_s"],
+            "clock_s": ep.obs.sim_time_s,  # backend clock at the end (sim time) [s]
+            "unix_s": time.time(),
             "collision": info["collision"],
             "mode": self.opt.mode,
         }

@@ -1,6 +1,6 @@
 """Component speed side by side with reference libraries, measured in the same run.
 
-    benchmark [--only lidar,sim,astar,teb] [--json out.json] [--quick]
+    benchmark [--only lidar,sim,astar,teb,ompl,slam,per,train] [--json out.json] [--quick]
 
 Each benchmark prints human-readable lines and adds one entry to the JSON document:
   lidar: our exact ray caster against pybullet's rayTestBatch on the same rays (one thread),
@@ -15,6 +15,8 @@ Each benchmark prints human-readable lines and adds one entry to the JSON docume
   slam:  SLAM core scans per second on simulator scans and on the Intel lab log.
   per:   our prioritized replay against cpprb: capacity 100k, batch 32, (3, 64, 64) uint8
          states, one sample + priority update per op.
+  train: train.launch on `simple` through the ROS graph: decisions per wall second and the
+         real-time factor of the whole graph (simulator, SLAM, navigation, learner).
 Ratios, not absolute times, are the figures to compare across machines.
 """
 
@@ -541,6 +543,42 @@ def bench_slam(quick: bool) -> Result:
     return res
 
 
+def bench_train(quick: bool) -> Result:
+    """train.launch on `simple` through the ROS graph: decisions per wall second and the real-time
+    factor of the whole graph (simulator, SLAM, navigation and learner in lockstep)."""
+    from explore.rosgraph import launched
+
+    steps = 40 if quick else 150
+    run_dir = Path(tempfile.mkdtemp(prefix="explore_bench_train_")) / "run"
+    launch = config.PACKAGE_DIR / "launch" / "train.launch"
+    args = {"world": "simple", "steps": steps, "run_dir": run_dir, "render_every": 0}
+    log = run_dir.parent / "train.log"
+    with launched(launch, args, log=log) as graph:
+        deadline = time.monotonic() + 1800.0
+        while graph.alive():
+            if time.monotonic() > deadline:
+                raise RuntimeError(f"train.launch did not finish {steps} decisions, see {log}")
+            time.sleep(0.5)
+    eps = [json.loads(x) for x in (run_dir / "episodes.jsonl").read_text().splitlines() if x]
+    if len(eps) < 3 or eps[-1]["decisions"] < steps:
+        raise RuntimeError(f"train.launch stopped after {len(eps)} episodes, see {log}")
+    first, last = eps[0], eps[-1]  # from the end of the first episode: start-up excluded
+    wall = last["unix_s"] - first["unix_s"]
+    res = {
+        "decisions_per_s": (last["decisions"] - first["decisions"]) / wall,
+        "ros_rtf": (last["clock_s"] - first["clock_s"]) / wall,
+        "decisions": last["decisions"] - first["decisions"],
+        "episodes": len(eps) - 1,
+        "wall_s": wall,
+        "world": "simple",
+    }
+    print(
+        f"train: {res['decisions_per_s']:.2f} decisions/s, ros_rtf {res['ros_rtf']:.1f}x over "
+        f"{res['decisions']} decisions in {res['episodes']} episodes ({wall:.0f} s)"
+    )
+    return res
+
+
 BENCHMARKS: dict[str, Callable[[bool], Result]] = {
     "lidar": bench_lidar,
     "sim": bench_sim,
@@ -549,6 +587,7 @@ BENCHMARKS: dict[str, Callable[[bool], Result]] = {
     "ompl": bench_ompl,
     "per": bench_per,
     "slam": bench_slam,
+    "train": bench_train,
 }
 
 

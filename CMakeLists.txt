@@ -44,7 +44,7 @@ catkin_package(
                  move_base_msgs)
 
 # ROS-free C++ core: every src/<subsystem>/*.cpp except the tests beside them.
-set(EXPLORE_SUBSYSTEMS grid sim slam nav)
+set(EXPLORE_SUBSYSTEMS grid sim slam nav env)
 set(EXPLORE_CORE_SOURCES)
 set(EXPLORE_GTEST_SOURCES)
 foreach(SUB ${EXPLORE_SUBSYSTEMS})
@@ -73,7 +73,7 @@ add_dependencies(explore_nav ${PROJECT_NAME}_generate_messages_cpp)
 # Python bindings: explore._core
 # One bindings file per subsystem (src/bindings/<subsystem>_bindings.cpp), joined in module.cpp.
 set(EXPLORE_BINDING_SOURCES src/bindings/module.cpp src/bindings/nav_bindings.cpp
-  src/bindings/slam_bindings.cpp)
+  src/bindings/slam_bindings.cpp src/bindings/env_bindings.cpp)
 pybind11_add_module(_core NO_EXTRAS ${EXPLORE_BINDING_SOURCES})
 target_link_libraries(_core PRIVATE explore_core)
 set_target_properties(_core PROPERTIES LIBRARY_OUTPUT_DIRECTORY

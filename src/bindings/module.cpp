@@ -14,6 +14,7 @@ using namespace explore;  // NOLINT: a .cpp translation unit, never included
 namespace explore {
 void BindNav(py::module_& m);
 void BindSlam(py::module_& m);
+void BindEnv(py::module_& m);
 }  // namespace explore
 
 namespace {
@@ -243,4 +244,5 @@ PYBIND11_MODULE(_core, m) {
 
   explore::BindNav(m);
   explore::BindSlam(m);
+  explore::BindEnv(m);
 }

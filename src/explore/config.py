@@ -28,6 +28,23 @@ _NODE_ONLY_KEYS = {
     "frames",
     "fake_localization",
 }
+# Keys of slam.yaml that only the explore_slam node reads (the in-process backend reads the
+# map ones into ExploreEnvOptions).
+_SLAM_NODE_ONLY_KEYS = {
+    "map_update_interval_s",
+    "map_resolution_m",
+    "transform_publish_period_s",
+    "frames",
+}
+# Keys of nav.yaml that only the explore_nav node reads (ROS timing, frames, publishing).
+_NAV_NODE_ONLY_KEYS = {
+    "controller_frequency_hz",
+    "control_on_scan",
+    "costmap_publish_period_s",
+    "frames",
+}
+SLAM_YAML = CONFIG_DIR / "slam.yaml"
+NAV_YAML = CONFIG_DIR / "nav.yaml"
 # Keys of robot.yaml used only by the URDF.
 _URDF_ONLY_KEYS = {"wheels"}
 
@@ -77,6 +94,39 @@ def load_simulator_options(
     doc.update(overrides)
     assign_fields(options, doc, str(sim_yaml))
     return options
+
+
+def load_slam_options(path: Path = SLAM_YAML) -> Any:
+    """SlamOptions from config/slam.yaml (keys equal the option fields; unknown keys are errors)."""
+    options = _core.slam.SlamOptions()
+    doc = {k: v for k, v in read_yaml(path).items() if k not in _SLAM_NODE_ONLY_KEYS}
+    assign_fields(options, doc, str(path))
+    return options
+
+
+def load_navigator_options(path: Path = NAV_YAML) -> _core.NavigatorOptions:
+    """NavigatorOptions from config/nav.yaml (the footprint fields follow from the robot)."""
+    options = _core.NavigatorOptions()
+    doc = {k: v for k, v in read_yaml(path).items() if k not in _NAV_NODE_ONLY_KEYS}
+    assign_fields(options, doc, str(path))
+    return options
+
+
+def load_env_options(
+    sim_yaml: Path = CONFIG_DIR / "sim.yaml",
+    robot_yaml: Path = CONFIG_DIR / "robot.yaml",
+    slam_yaml: Path = SLAM_YAML,
+    nav_yaml: Path = NAV_YAML,
+) -> _core.ExploreEnvOptions:
+    """Options of the in-process backend from the same files the ROS nodes load."""
+    o = _core.ExploreEnvOptions()
+    o.sim = load_simulator_options(sim_yaml, robot_yaml)
+    o.slam = load_slam_options(slam_yaml)
+    o.nav = load_navigator_options(nav_yaml)
+    slam_doc = read_yaml(slam_yaml)
+    o.map_update_interval_s = float(slam_doc.get("map_update_interval_s", o.map_update_interval_s))
+    o.map_resolution_m = float(slam_doc.get("map_resolution_m", o.map_resolution_m))
+    return o
 
 
 def resolve_world(name_or_path: str | Path) -> Path:

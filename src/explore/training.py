@@ -26,8 +26,10 @@ from __future__ import annotations
 import json
 import math
 import time
-from collections.abc import Callable
-from dataclasses import asdict, dataclass
+from collections.abc import Callable, Sequence
+from concurrent.futures import FIRST_COMPLETED, ThreadPoolExecutor, wait
+from dataclasses import asdict, dataclass, field
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -37,6 +39,7 @@ from explore.decision import (
     AgentConfig,
     CheckpointError,
     D3QNAgent,
+    StepResult,
     load_checkpoint,
     save_checkpoint,
     state_shape,
@@ -70,13 +73,28 @@ class RunOptions:
         self.run_dir = Path(self.run_dir)
 
 
-class Run:
-    """A training or evaluation run of one agent on one backend; see the module docstring."""
+@dataclass
+class _Slot:
+    """One backend's episode in progress."""
 
-    def __init__(self, options: RunOptions, cfg: AgentConfig, backend: Backend) -> None:
+    episode: Episode
+    state: np.ndarray | None = None
+    losses: list[float] = field(default_factory=list)
+    wall0: float = 0.0
+
+
+class Run:
+    """A training or evaluation run of one agent on one or more backends (see run())."""
+
+    def __init__(
+        self, options: RunOptions, cfg: AgentConfig, backends: Backend | Sequence[Backend]
+    ) -> None:
         self.opt = options
         self.cfg = cfg
-        self.episode_runner = Episode(cfg, backend)
+        if not isinstance(backends, (list, tuple)):
+            backends = [backends]
+        self.slots = [_Slot(Episode(cfg, b)) for b in backends]
+        self.started = 0  # episodes started by this process
         self.agent = D3QNAgent(cfg, n_actions(cfg), state_shape(cfg), seed=options.seed)
         self.episode = 0
         self.decisions = 0  # decisions of this process (eval, deploy); training counts agent.steps
@@ -98,7 +116,7 @@ class Run:
             json.dumps({"agent": cfg.to_dict(), "run": _plain(asdict(options))}, indent=2) + "\n"
         )
         # Hooks for a host (the ROS node publishes through them): called after each decision
-        # with (run, state, action, info) and after each episode with its record.
+        # with (run, episode, state, action, info) and after each episode with its record.
         self.on_decision: Callable[..., None] | None = None
         self.on_episode: Callable[[dict[str, Any]], None] | None = None
         self.writer = None
@@ -125,21 +143,25 @@ class Run:
     def training(self) -> bool:
         return self.opt.mode == "train"
 
-    def _done(self) -> bool:
-        o = self.opt
-        if self.training and self.agent.steps >= o.steps:
-            return True
-        limit = o.episodes or (0 if self.training else 1)
-        return bool(limit) and self.episode >= limit
-
     def run(self) -> dict[str, Any] | None:
-        """Episodes until done; a checkpoint at the end and on interruption. The last record."""
-        record = None
+        """Episodes until done; a checkpoint at the end and on interruption. The last record.
+
+        Each backend runs its own episode; its decisions (the backend's navigation, and the
+        state encoding) run on a worker thread while this thread picks actions and learns, so
+        several backends step in parallel with the learner. With one backend it is the plain
+        sequential loop of thesis table 3.1.
+        """
+        self.last_record = None
         try:
-            while not self._done():
-                record = self.run_episode()
-                if self.training and self.episode % self.opt.checkpoint_every == 0:
-                    self.save()
+            with ThreadPoolExecutor(max_workers=len(self.slots)) as pool:
+                self._pool, self._pending = pool, {}
+                for slot in self.slots:
+                    if self._can_start():
+                        self._submit(slot, None)
+                while self._pending:
+                    done, _ = wait(self._pending, return_when=FIRST_COMPLETED)
+                    for future in done:
+                        self._on_done(*self._pending.pop(future), future.result())
         except Interrupted:
             print("interrupted: saving the checkpoint")
         finally:
@@ -147,43 +169,73 @@ class Run:
                 self.save()
             if self.writer is not None:
                 self.writer.close()
-        return record
+        return self.last_record
+
+    def _in_flight(self) -> int:
+        return sum(1 for _, action in self._pending.values() if action is not None)
+
+    def _can_decide(self) -> bool:
+        return not self.training or self.agent.steps + self._in_flight() < self.opt.steps
+
+    def _can_start(self) -> bool:
+        limit = self.opt.episodes or (0 if self.training else 1)
+        return self._can_decide() and not (limit and self.started >= limit)
+
+    def _submit(self, slot: _Slot, action: int | None) -> None:
+        """Start slot's next episode (action None) or its next decision on a worker thread."""
+        if action is None:
+            self.started += 1
+            slot.wall0, slot.losses = time.monotonic(), []
+            fn = slot.episode.start
+        else:
+            fn = partial(slot.episode.step, action)
+        self._pending[self._pool.submit(fn)] = (slot, action)
+
+    def _act(self, slot: _Slot) -> int:
+        mask = slot.episode.valid_mask() if self.cfg.actions.mask_invalid else None
+        return self.agent.act(slot.state, mask, greedy=not self.training)
+
+    def _on_done(self, slot: _Slot, action: int | None, out: Any) -> None:
+        if action is None:  # a new episode's first state
+            slot.state = out
+            self._submit(slot, self._act(slot))
+            return
+        next_state, result, info = out
+        self.decisions += 1
+        if self.on_decision is not None:
+            self.on_decision(self, slot.episode, slot.state, action, info)
+        if self.training:
+            self.agent.store(
+                slot.state, action, result.reward, next_state, result.terminated, result.truncated
+            )
+            stats = self.agent.learn()
+            if stats is not None:
+                slot.losses.append(stats["loss"])
+                self._scalars("learn", stats, self.agent.steps)
+        slot.state = next_state
+        ended = result.terminated or result.truncated
+        if not ended and self._can_decide():
+            self._submit(slot, self._act(slot))
+            return
+        self.last_record = self._finish_episode(slot, result, info, stopped=not ended)
+        if self.training and self.episode % self.opt.checkpoint_every == 0:
+            self.save()
+        if self._can_start():
+            self._submit(slot, None)
 
     def save(self) -> Path:
         return save_checkpoint(self.ckpt_path, self.agent, {"episode": self.episode})
 
-    def run_episode(self) -> dict[str, Any]:
-        ep = self.episode_runner
-        wall0 = time.monotonic()
-        state = ep.start()
-        losses: list[float] = []
-        info: dict[str, Any] = {}
-        result = None
-        while True:
-            mask = ep.valid_mask() if self.cfg.actions.mask_invalid else None
-            action = self.agent.act(state, mask, greedy=not self.training)
-            next_state, result, info = ep.step(action)
-            self.decisions += 1
-            if self.on_decision is not None:
-                self.on_decision(self, state, action, info)
-            if self.training:
-                self.agent.store(
-                    state, action, result.reward, next_state, result.terminated, result.truncated
-                )
-                stats = self.agent.learn()
-                if stats is not None:
-                    losses.append(stats["loss"])
-                    self._scalars("learn", stats, self.agent.steps)
-            state = next_state
-            out_of_steps = self.training and self.agent.steps >= self.opt.steps
-            if result.terminated or result.truncated or out_of_steps:
-                break
+    def _finish_episode(
+        self, slot: _Slot, result: StepResult, info: dict[str, Any], stopped: bool
+    ) -> dict[str, Any]:
+        ep = slot.episode
         self.episode += 1
         record = {
             "episode": self.episode,
             "steps": ep.t,
             "decisions": self.agent.steps if self.training else self.decisions,
-            "outcome": str(result.outcome) if not out_of_steps or result.terminated else "stopped",
+            "outcome": "stopped" if stopped else str(result.outcome),
             "terminated": result.terminated,
             "truncated": result.truncated,
             "rho": info["rho"],
@@ -194,36 +246,34 @@ class Run:
             "efficiency": info["efficiency"],
             "return": ep.ret,
             "epsilon": self.agent.epsilon if self.training else 0.0,
-            "loss": float(np.mean(losses)) if losses else None,
-            "wall_time_s": time.monotonic() - wall0,
+            "loss": float(np.mean(slot.losses)) if slot.losses else None,
+            "wall_time_s": time.monotonic() - slot.wall0,
             "sim_time_s": info["sim_time_s"],
             "clock_s": ep.obs.sim_time_s,  # backend clock at the end (sim time) [s]
             "unix_s": time.time(),
             "collision": info["collision"],
+            "world": ep.backend.world_name,
             "mode": self.opt.mode,
         }
         with open(self.log_path, "a") as f:
             f.write(json.dumps(record) + "\n")
+        scalars = ("return", "rho", "path_cost", "efficiency", "steps", "epsilon")
         self._scalars(
             "episode",
-            {
-                k: record[k]
-                for k in ("return", "rho", "path_cost", "efficiency", "steps", "epsilon")
-            },
+            {k: record[k] for k in scalars},
             self.agent.steps if self.training else self.episode,
         )
         if self.opt.render_every and self.episode % self.opt.render_every == 0:
-            self.render(self.run_dir / "episodes" / f"{self.episode:06d}.png")
+            self.render(ep, self.run_dir / "episodes" / f"{self.episode:06d}.png")
         if self.on_episode is not None:
             self.on_episode(record)
         if self.opt.progress:
             print(_progress_line(record, self.opt), flush=True)
         return record
 
-    def render(self, path: Path) -> None:
+    def render(self, ep: Episode, path: Path) -> None:
         from explore.render import render_episode
 
-        ep = self.episode_runner
         render_episode(
             path,
             ep.obs.map,

@@ -184,6 +184,7 @@ class SlamNode {
                         odom_frame_.c_str(), base_frame_.c_str(), e.what());
       return;
     }
+    if (!has_scan_) session_start_ = stamp;
     const bool keyframe =
         slam_->AddScan(stamp.toSec(), odom, msg.ranges, msg.angle_min, msg.angle_increment,
                        msg.range_min, msg.range_max);
@@ -210,8 +211,12 @@ class SlamNode {
   }
 
   void PublishMap(const ros::Time& stamp) {
-    map_pub_.publish(
-        ros_bridge::ToOccupancyGrid(slam_->BuildMap(map_resolution_m_), map_frame_, stamp));
+    nav_msgs::OccupancyGrid msg =
+        ros_bridge::ToOccupancyGrid(slam_->BuildMap(map_resolution_m_), map_frame_, stamp);
+    // map_load_time marks the mapping session (the first scan since start or reset), so a
+    // client that reset the SLAM can tell the new session's maps from the old one's.
+    msg.info.map_load_time = session_start_;
+    map_pub_.publish(msg);
     last_map_ = stamp;
     dirty_ = false;
     if (graph_pub_.getNumSubscribers() > 0) PublishGraph(stamp);
@@ -288,7 +293,7 @@ class SlamNode {
   double tf_period_s_ = 0.05;
   std::string map_frame_ = "map", odom_frame_ = "odom", base_frame_ = "base_link";
   bool has_sensor_pose_ = false, has_scan_ = false, dirty_ = false;
-  ros::Time last_stamp_, last_map_;
+  ros::Time last_stamp_, last_map_, session_start_;
 };
 
 }  // namespace

@@ -37,7 +37,7 @@ PARAMS: dict[str, tuple[Any, str]] = {
     "agent_config": (str(AGENT_YAML), "agent.yaml to read"),
     "reward": ("", "overrides reward.kind (entropy | known_points); empty keeps agent.yaml's"),
     "network": ("", "overrides network (thesis_cnn | resnet); empty keeps agent.yaml's"),
-    "seed": (0, "agent seed (network init, exploration, replay)"),
+    "seed": (0, "agent seed (network, exploration, replay); the simulator's at the first reset"),
     "steps": (10000, "train: total decisions, then the node exits"),
     "episodes": (0, "total episodes, then the node exits; 0 = no limit (eval/deploy: 1)"),
     "run_dir": ("", "run folder (logs, checkpoints, TensorBoard); required"),
@@ -115,6 +115,7 @@ class RosBackend:
         self.bumped = False
         self.trajectory: list[tuple[float, float]] = []
         self.start_xy = (0.0, 0.0)
+        self._seed = int(p["seed"])  # simulator seed of the first reset (then -1: no reseed)
 
         self.tf = tf2_ros.Buffer(rospy.Duration(30.0))
         self.tf_listener = tf2_ros.TransformListener(self.tf)
@@ -203,20 +204,25 @@ class RosBackend:
         import rospy
         from geometry_msgs.msg import Pose2D
 
-        if self.sim_reset is not None:
-            res = self.sim_reset(mode=self.p["start_mode"], pose=Pose2D(), seed=-1)
-            if not res.success:
-                raise RuntimeError(f"/explore_sim/reset failed: {res.message}")
-            self.start_xy = (res.pose.x, res.pose.y)
-            t_reset = rospy.Time.now()
-            self.slam_reset()
-        else:
-            t_reset = rospy.Time(0)
-            if self.world is not None:
-                self.start_xy = (0.0, 0.0)
+        if self.sim_reset is None:  # a robot: the episode starts where it stands
+            return self._observe(after=rospy.Time(0), wait_s=None)
+        res = self.sim_reset(mode=self.p["start_mode"], pose=Pose2D(), seed=self._seed)
+        self._seed = -1  # the seed applies once, at the first reset
+        if not res.success:
+            raise RuntimeError(f"/explore_sim/reset failed: {res.message}")
+        self.start_xy = (res.pose.x, res.pose.y)
         with self.lock:
+            old = self.map_msg.info.map_load_time if self.map_msg is not None else None
             self.odom_prev = None
-        return self._observe(after=t_reset, wait_s=None)
+        # A map of the new SLAM session: explore_slam stamps map_load_time with the session's
+        # first scan. Reset again if none comes (a reset that raced a scan), before giving up.
+        for attempt in range(3):
+            self.slam_reset()
+            try:
+                return self._observe(session_after=old, timeout_s=10.0 * (attempt + 1))
+            except TimeoutError:
+                rospy.logwarn("explore_decision: no map after the SLAM reset, resetting again")
+        raise RuntimeError("explore_decision: explore_slam published no map after 3 resets")
 
     def navigate(self, goal: tuple[float, float, float]) -> tuple[NavResult, Observation]:
         import rospy
@@ -265,23 +271,35 @@ class RosBackend:
             )
         return nav, self._observe(after=t_end, wait_s=self.p["map_wait_s"])
 
-    def _observe(self, after, wait_s: float | None) -> Observation:
-        """The first map stamped after `after` (or, past wait_s of ROS time, the latest one),
-        and the pose from tf at that time or later."""
+    def _observe(
+        self, after=None, wait_s: float | None = None, session_after=None, timeout_s=None
+    ) -> Observation:
+        """The first map stamped after `after` (or, past wait_s of ROS time, the latest one), or
+        with session_after: the first map of a newer SLAM session (map_load_time); and the pose
+        from tf at that time or later. TimeoutError after timeout_s of wall time."""
         import rospy
 
-        deadline = time.monotonic() + self.p["startup_timeout_s"]
+        limit = self.p["startup_timeout_s"] if timeout_s is None else timeout_s
+        deadline = time.monotonic() + limit
         t_wait = rospy.Time.now()
         while True:
             with self.lock:
                 msg = self.map_msg
-            fresh = msg is not None and msg.header.stamp > after
-            waited = wait_s is not None and (rospy.Time.now() - t_wait).to_sec() >= wait_s
-            if fresh or (msg is not None and waited):
-                break
-            self._check_deadline(deadline, "a map on /map")
+            if msg is not None:
+                if session_after is not None or after is None:
+                    fresh = session_after is None or msg.info.map_load_time > session_after
+                    if fresh:
+                        break
+                elif msg.header.stamp > after:
+                    break
+                elif wait_s is not None and (rospy.Time.now() - t_wait).to_sec() >= wait_s:
+                    break
+            if rospy.is_shutdown():
+                raise Interrupted()
+            if time.monotonic() > deadline:
+                raise TimeoutError(f"explore_decision: no map on /map within {limit:.0f} s")
             time.sleep(0.005)
-        pose = self._pose(msg.header.stamp, deadline)
+        pose = self._pose(msg.header.stamp, time.monotonic() + self.p["startup_timeout_s"])
         info = msg.info
         grid = np.asarray(msg.data, np.int8).reshape(info.height, info.width)
         view = MapView(grid, info.resolution, (info.origin.position.x, info.origin.position.y))
@@ -313,13 +331,15 @@ class RosBackend:
 
         self.episode_pub.publish(String(json.dumps(record)))
 
-    def publish_decision(self, run: Run, state: np.ndarray, action: int, info: dict) -> None:
+    def publish_decision(
+        self, run: Run, episode, state: np.ndarray, action: int, info: dict
+    ) -> None:
         """~state as RGB (occupancy, frontier, pose) and ~q_values over the action grid."""
         if self.state_pub.get_num_connections() > 0:
             rgb = np.ascontiguousarray(np.flipud(np.moveaxis(state[:3], 0, -1)))
             self.state_pub.publish(_image(rgb, "rgb8"))
         if self.q_pub.get_num_connections() > 0:
-            actions = run.episode_runner.actions
+            actions = episode.actions
             q = run.agent.q_values(state).reshape(actions.ny, actions.nx)
             self.q_pub.publish(_image(np.ascontiguousarray(np.flipud(q), np.float32), "32FC1"))
 

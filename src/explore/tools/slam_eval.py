@@ -36,7 +36,7 @@ import numpy as np
 
 from explore import _core, config
 
-SLAM_YAML = config.CONFIG_DIR / "slam.yaml"
+SLAM_YAML = config.SLAM_YAML
 # Readings at or beyond this are "no return" in these logs (they store 81.8-81.9 m).
 LOG_RANGE_MAX_M = 80.0
 LOG_RANGE_MIN_M = 0.1
@@ -307,21 +307,7 @@ def read_bag(path: Path, max_scans: int | None = None, geometry: str = "carmen")
 # --- running the core -----------------------------------------------------------------------------
 
 
-# Keys of config/slam.yaml that only the explore_slam node reads.
-SLAM_NODE_ONLY_KEYS = {
-    "map_update_interval_s",
-    "map_resolution_m",
-    "transform_publish_period_s",
-    "frames",
-}
-
-
-def load_slam_options(path: Path = SLAM_YAML) -> Any:
-    """SlamOptions from config/slam.yaml (keys equal the option fields; unknown keys are errors)."""
-    options = _core.slam.SlamOptions()
-    doc = {k: v for k, v in config.read_yaml(path).items() if k not in SLAM_NODE_ONLY_KEYS}
-    config.assign_fields(options, doc, str(path))
-    return options
+load_slam_options = config.load_slam_options
 
 
 def poses_for_scans(

@@ -1,0 +1,118 @@
+#pragma once
+// Goal following, ROS-free: global plans on the costmap (A* or OMPL) replanned periodically,
+// TEB control along them, and the rules that end a goal (reached, no path, collision, stuck,
+// timed out). explore_nav drives it from messages behind move_base; the in-process
+// environment (src/env) drives it from the simulator directly, so both fail the same way.
+
+#include <Eigen/Core>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "explore/grid/geometry.hpp"
+#include "explore/grid/grid_map.hpp"
+#include "explore/nav/astar_planner.hpp"
+#include "explore/nav/costmap.hpp"
+#include "explore/nav/ompl_planner.hpp"
+#include "explore/nav/path_smoother.hpp"
+#include "explore/nav/teb/teb_planner.hpp"
+#include "explore/sim/robot_model.hpp"
+
+namespace explore::nav {
+
+/// Everything config/nav.yaml sets for the core (keys equal the fields; times in the clock
+/// the caller passes to Cycle: ROS time in the node, sim time in the environment).
+struct NavigatorOptions {
+  CostmapOptions costmap;
+  AStarOptions astar;
+  teb::TebOptions teb;
+  PathSmootherOptions smoother;
+  OmplOptions ompl;
+  std::string global_planner = "astar";  ///< "astar" (exact) or "ompl" (InformedRRT*)
+  double replan_period_s = 1.0;          ///< global replanning period while active, s (0, inf)
+  double stuck_timeout_s = 15.0;         ///< abort "stuck" without stuck_min_progress_m in this long, s
+  double stuck_min_progress_m = 0.1;     ///< progress = decrease of the remaining path length, m
+  double goal_timeout_s = 120.0;         ///< abort "timed_out" after this long on a goal, 0 = never, s
+  double collision_abort_s = 3.0;        ///< abort when the local plan stays blocked this long, s
+  bool abort_on_bumper = true;           ///< abort "collision" on bumper contact
+  bool use_scan_obstacles = true;        ///< the live scan's endpoints are obstacles too
+};
+
+/// Sets the fields that follow from the robot's hull: the costmap's inscribed radius and the
+/// TEB footprint (two circles of half the hull width along its length).
+void ApplyFootprint(const sim::FootprintOptions& footprint, NavigatorOptions* options);
+
+/// Endpoints of a scan's valid returns in the map frame, metres: finite ranges within
+/// [range_min_m, range_max_m]. laser: the laser's pose in the map frame.
+std::vector<Eigen::Vector2d> ScanEndpoints(const Pose2& laser, const std::vector<float>& ranges_m,
+                                           double angle_min_rad, double angle_increment_rad,
+                                           double range_min_m, double range_max_m);
+
+/// Throws std::invalid_argument naming the field for an unusable option (global_planner).
+void Validate(const NavigatorOptions& options);
+
+enum class GoalState {
+  kIdle,       ///< no goal
+  kActive,     ///< driving; send CycleResult::cmd
+  kSucceeded,  ///< reached (TEB at the goal within tolerance, at rest)
+  kAborted,    ///< given up; CycleResult::message says why
+};
+
+struct CycleResult {
+  GoalState state = GoalState::kIdle;
+  Twist2 cmd;           ///< body twist to command (zero unless kActive), m/s and rad/s
+  std::string message;  ///< the reason of an abort (no_path, collision, stuck, timed_out, ...)
+  bool replanned = false;  ///< a new global path this cycle (to publish)
+};
+
+class Navigator {
+ public:
+  explicit Navigator(NavigatorOptions options);
+
+  /// The static map (SLAM or ground truth); incremental when the geometry is unchanged.
+  void SetMap(const grid::GridMap& map);
+  /// Live scan endpoints in the map frame, metres (ignored unless use_scan_obstacles).
+  void SetScanObstacles(const std::vector<Eigen::Vector2d>& points_m);
+  /// Starts a goal (map frame) at time now_s; replaces any active goal.
+  void SetGoal(const Pose2& goal, double now_s);
+  void Cancel() { goal_.reset(); }
+  bool active() const { return goal_.has_value(); }
+  bool has_map() const { return has_map_; }
+
+  /// One control cycle. robot: map-frame pose; velocity: measured body twist; bumped: contact
+  /// since the last cycle. A goal that ends here is no longer active afterwards.
+  CycleResult Cycle(double now_s, const Pose2& robot, const Twist2& velocity, bool bumped);
+
+  const Costmap& costmap() const { return costmap_; }
+  const teb::Band& band() const { return teb_.band(); }
+  /// The current global path (smoothed), map frame, metres; empty without a goal.
+  const std::vector<Eigen::Vector2d>& global_path() const;
+  const NavigatorOptions& options() const { return options_; }
+
+ private:
+  struct ActiveGoal {
+    Pose2 pose;
+    double start_s = 0.0;
+    std::optional<double> last_plan_s;
+    double progress_s = 0.0;
+    double best_remaining_m = 1e18;  // least remaining path length so far
+    bool band_reset = false;         // recovery tried since the last progress
+    bool bumped = false;
+    std::optional<double> blocked_since_s;
+    std::vector<Eigen::Vector2d> path;
+  };
+
+  CycleResult Abort(const std::string& reason);
+  bool Replan(const Pose2& robot, double now_s, CycleResult* result);
+  double RemainingPathLength(const Pose2& robot) const;
+
+  NavigatorOptions options_;
+  Costmap costmap_;
+  AStarPlanner astar_;
+  teb::TebPlanner teb_;
+  std::optional<ActiveGoal> goal_;
+  bool has_map_ = false;
+  std::vector<Eigen::Vector2d> no_path_;
+};
+
+}  // namespace explore::nav

@@ -1,0 +1,124 @@
+#include "explore/env/explore_env.hpp"
+
+#include <cmath>
+
+namespace explore::env {
+namespace {
+
+double WrapAngle(double a) { return std::atan2(std::sin(a), std::cos(a)); }
+
+}  // namespace
+
+ExploreEnvOptions WithRobot(ExploreEnvOptions o) {
+  nav::ApplyFootprint(o.sim.robot.footprint, &o.nav);
+  const sim::LidarOptions& lidar = o.sim.robot.lidar;
+  o.slam.sensor_pose = {lidar.mount_x_m, lidar.mount_y_m, lidar.mount_yaw_rad};
+  return o;
+}
+
+ExploreEnv::ExploreEnv(grid::World world, ExploreEnvOptions options)
+    : options_(WithRobot(std::move(options))),
+      sim_(std::move(world), options_.sim),
+      slam_(options_.slam),
+      navigator_(options_.nav) {}
+
+Pose2 ExploreEnv::pose() const { return Compose(slam_.MapToOdom(), sim_.odom_pose()); }
+
+Pose2 ExploreEnv::Reset(sim::StartMode mode, const Pose2& pose, int64_t seed) {
+  const Pose2 start = sim_.Reset(mode, pose, seed);
+  slam_.Reset();
+  navigator_.Cancel();
+  has_map_ = dirty_ = recording_ = bumped_ = false;
+  // As the decision node: the first map of the new episode (the first scan is a keyframe).
+  while (!has_map_) Step();
+  return start;
+}
+
+bool ExploreEnv::Step() {
+  const bool scanned = sim_.Step();
+  bumped_ = bumped_ || sim_.bumper().any();
+  if (recording_) {
+    const Pose2& odom = sim_.odom_pose();
+    outcome_.length_m += std::hypot(odom.x - odom_prev_.x, odom.y - odom_prev_.y);
+    outcome_.rotation_rad += std::abs(WrapAngle(odom.yaw - odom_prev_.yaw));
+    odom_prev_ = odom;
+  }
+  if (scanned) OnScan();
+  return scanned;
+}
+
+void ExploreEnv::OnScan() {
+  const sim::LaserScan& scan = sim_.last_scan();
+  const double now = scan.stamp_s;
+  ++stats_.scans;
+  const bool keyframe = slam_.AddScan(now, sim_.odom_pose(), scan.ranges_m, scan.angle_min_rad,
+                                      scan.angle_increment_rad, scan.range_min_m, scan.range_max_m);
+  dirty_ = dirty_ || keyframe;
+  if (dirty_ && (!has_map_ || now - last_map_s_ >= options_.map_update_interval_s)) {
+    map_ = slam_.BuildMap(options_.map_resolution_m);
+    navigator_.SetMap(map_);
+    has_map_ = true;
+    dirty_ = false;
+    last_map_s_ = now;
+    ++map_seq_;
+    ++stats_.maps;
+  }
+  const Pose2 robot = pose();
+  navigator_.SetScanObstacles(nav::ScanEndpoints(Compose(robot, options_.slam.sensor_pose),
+                                                 scan.ranges_m, scan.angle_min_rad,
+                                                 scan.angle_increment_rad, scan.range_min_m,
+                                                 scan.range_max_m));
+  if (!navigator_.active()) return;
+  last_cycle_ = navigator_.Cycle(now, robot, sim_.velocity(), bumped_);
+  bumped_ = false;
+  ++stats_.control_cycles;
+  sim_.SetCommand(last_cycle_.state == nav::GoalState::kActive ? last_cycle_.cmd : Twist2{});
+  if (recording_) outcome_.trajectory.emplace_back(robot.x, robot.y);
+}
+
+NavOutcome ExploreEnv::Navigate(const Pose2& goal) {
+  ++stats_.goals;
+  outcome_ = NavOutcome{};
+  const double t0 = sim_.time_s();
+  navigator_.SetGoal(goal, t0);
+  last_cycle_ = nav::CycleResult{};
+  last_cycle_.state = nav::GoalState::kActive;
+  bumped_ = false;
+  bool bumped_during = false;
+  odom_prev_ = sim_.odom_pose();
+  recording_ = true;
+  const Pose2 start = pose();
+  outcome_.trajectory.emplace_back(start.x, start.y);
+  bool timed_out = false;
+  while (last_cycle_.state == nav::GoalState::kActive) {
+    Step();
+    bumped_during = bumped_during || sim_.bumper().any();
+    if (sim_.time_s() - t0 > options_.goal_timeout_s) {
+      navigator_.Cancel();
+      timed_out = true;
+      break;
+    }
+  }
+  recording_ = false;
+  sim_.SetCommand(Twist2{});
+  NavOutcome out = std::move(outcome_);
+  out.duration_s = sim_.time_s() - t0;
+  if (timed_out) {
+    out.status = "failed";
+    out.reason = "timed out";
+  } else if (last_cycle_.state == nav::GoalState::kSucceeded) {
+    out.status = "succeeded";
+    out.reason = last_cycle_.message;
+  } else {
+    const bool collision = last_cycle_.message.find("collision") != std::string::npos;
+    out.status = collision || bumped_during ? "collision" : "failed";
+    out.reason = "ABORTED: " + last_cycle_.message;
+  }
+  // As the decision node: wait for a map newer than the result, at most map_wait_s.
+  const int64_t seq = map_seq_;
+  const double t_end = sim_.time_s();
+  while (map_seq_ == seq && sim_.time_s() - t_end < options_.map_wait_s) Step();
+  return out;
+}
+
+}  // namespace explore::env

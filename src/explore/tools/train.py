@@ -1,0 +1,110 @@
+"""Train (or evaluate) the D3QN-PER agent on either backend, writing the same run folder.
+
+    train --backend core --world simple --steps 10000 --run_dir runs/simple [--envs 2]
+    train --backend ros  --world simple --steps 10000 --run_dir runs/simple   # = train.launch
+    train --backend core --mode eval --checkpoint runs/simple/checkpoint.pt --episodes 20 ...
+
+--backend core steps the C++ simulator, SLAM and navigator in this process (explore.env), with
+--envs environments on threads beside the learner; --backend ros runs `roslaunch explore
+train.launch` with the same arguments. Both write run_dir/episodes.jsonl, checkpoint.pt, tb/
+(explore.training), and a checkpoint of one backend loads on the other. Interrupt with Ctrl-C:
+the checkpoint is saved, and --resume continues it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import signal
+import subprocess
+import sys
+from pathlib import Path
+
+from explore import config
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="train", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    p.add_argument("--backend", choices=("core", "ros"), default="core")
+    p.add_argument("--mode", choices=("train", "eval"), default="train")
+    p.add_argument("--world", default="simple", help="world name or YAML path")
+    p.add_argument("--run_dir", type=Path, required=True)
+    p.add_argument("--steps", type=int, default=10000, help="train: decisions in total")
+    p.add_argument("--episodes", type=int, default=0, help="episodes in total; 0 = no limit")
+    p.add_argument("--resume", action="store_true")
+    p.add_argument("--checkpoint", type=Path, help="eval: the trained checkpoint")
+    p.add_argument("--agent_config", type=Path, default=config.CONFIG_DIR / "agent.yaml")
+    p.add_argument("--reward", default="", help="entropy | known_points (default: agent.yaml)")
+    p.add_argument("--network", default="", help="thesis_cnn | resnet (default: agent.yaml)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--start_mode", default="", help="'' world default | list | random")
+    p.add_argument("--envs", type=int, default=1, help="core: environments in parallel")
+    p.add_argument("--checkpoint_every", type=int, default=50, help="episodes")
+    p.add_argument("--render_every", type=int, default=50, help="episodes; 0 = never")
+    return p
+
+
+def run_core(args: argparse.Namespace) -> int:
+    from explore.decision import load_agent_config
+    from explore.env import CoreBackend
+    from explore.training import Run, RunOptions
+
+    overrides = {"network": args.network} if args.network else {}
+    if args.reward:
+        overrides["reward.kind"] = args.reward
+    cfg = load_agent_config(args.agent_config, **overrides)
+    backends = [
+        CoreBackend(args.world, start_mode=args.start_mode, seed=args.seed + i)
+        for i in range(max(1, args.envs))
+    ]
+    options = RunOptions(
+        run_dir=args.run_dir,
+        mode=args.mode,
+        steps=args.steps,
+        episodes=args.episodes,
+        resume=args.resume,
+        checkpoint=args.checkpoint,
+        checkpoint_every=args.checkpoint_every,
+        render_every=args.render_every,
+        seed=args.seed,
+    )
+    run = Run(options, cfg, backends)
+    # Ctrl-C: finish through Run's shutdown path (checkpoint) rather than a traceback.
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        run.run()
+    except KeyboardInterrupt:
+        print("train: interrupted; checkpoint saved" if args.mode == "train" else "interrupted")
+        return 130
+    return 0
+
+
+def run_ros(args: argparse.Namespace) -> int:
+    launch_args = {
+        "world_yaml": config.resolve_world(args.world).resolve(),
+        "mode": args.mode,
+        "run_dir": args.run_dir.resolve(),
+        "steps": args.steps,
+        "episodes": args.episodes,
+        "resume": str(args.resume).lower(),
+        "checkpoint": args.checkpoint.resolve() if args.checkpoint else "",
+        "agent_config": args.agent_config.resolve(),
+        "reward": args.reward,
+        "network": args.network,
+        "seed": args.seed,
+        "start_mode": args.start_mode,
+        "checkpoint_every": args.checkpoint_every,
+        "render_every": args.render_every,
+    }
+    cmd = ["roslaunch", "explore", "train.launch"] + [f"{k}:={v}" for k, v in launch_args.items()]
+    return subprocess.call(cmd)
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return run_core(args) if args.backend == "core" else run_ros(args)
+    except (ValueError, FileExistsError, RuntimeError) as e:
+        print(f"train: {e}", file=sys.stderr)
+        return 2

@@ -1,0 +1,172 @@
+#include "explore/nav/navigator.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <stdexcept>
+
+namespace explore::nav {
+
+void ApplyFootprint(const sim::FootprintOptions& fp, NavigatorOptions* o) {
+  o->costmap.inscribed_radius_m = 0.5 * fp.hull_width_m();
+  o->teb.footprint_circle_radius_m = 0.5 * fp.hull_width_m();
+  o->teb.footprint_circle_offset_m = std::max(0.0, 0.5 * (fp.hull_length_m() - fp.hull_width_m()));
+}
+
+std::vector<Eigen::Vector2d> ScanEndpoints(const Pose2& laser, const std::vector<float>& ranges_m,
+                                           double angle_min_rad, double angle_increment_rad,
+                                           double range_min_m, double range_max_m) {
+  const double c = std::cos(laser.yaw), s = std::sin(laser.yaw);
+  std::vector<Eigen::Vector2d> points;
+  points.reserve(ranges_m.size());
+  for (size_t i = 0; i < ranges_m.size(); ++i) {
+    const float r = ranges_m[i];
+    if (!std::isfinite(r) || r < range_min_m || r > range_max_m) continue;
+    const double a = angle_min_rad + static_cast<double>(i) * angle_increment_rad;
+    const double lx = r * std::cos(a), ly = r * std::sin(a);
+    points.emplace_back(laser.x + c * lx - s * ly, laser.y + s * lx + c * ly);
+  }
+  return points;
+}
+
+void Validate(const NavigatorOptions& o) {
+  if (o.global_planner != "astar" && o.global_planner != "ompl") {
+    throw std::invalid_argument("global_planner must be astar or ompl, not " + o.global_planner);
+  }
+}
+
+Navigator::Navigator(NavigatorOptions options)
+    : options_(std::move(options)),
+      costmap_(options_.costmap),
+      astar_(options_.astar),
+      teb_(options_.teb) {
+  Validate(options_);
+}
+
+void Navigator::SetMap(const grid::GridMap& map) {
+  costmap_.SetMap(map);
+  has_map_ = true;
+}
+
+void Navigator::SetScanObstacles(const std::vector<Eigen::Vector2d>& points_m) {
+  if (options_.use_scan_obstacles && has_map_) costmap_.SetScanObstacles(points_m);
+}
+
+void Navigator::SetGoal(const Pose2& goal, double now_s) {
+  ActiveGoal g;
+  g.pose = goal;
+  g.start_s = g.progress_s = now_s;
+  goal_ = g;
+  teb_.Reset();
+}
+
+const std::vector<Eigen::Vector2d>& Navigator::global_path() const {
+  return goal_ ? goal_->path : no_path_;
+}
+
+CycleResult Navigator::Abort(const std::string& reason) {
+  goal_.reset();
+  CycleResult r;
+  r.state = GoalState::kAborted;
+  r.message = reason;
+  return r;
+}
+
+double Navigator::RemainingPathLength(const Pose2& robot) const {
+  const auto& path = goal_->path;
+  if (path.size() < 2) return std::hypot(goal_->pose.x - robot.x, goal_->pose.y - robot.y);
+  const Eigen::Vector2d r(robot.x, robot.y);
+  size_t nearest = 0;
+  double best = 1e18;
+  for (size_t i = 0; i < path.size(); ++i) {
+    const double d = (path[i] - r).squaredNorm();
+    if (d < best) {
+      best = d;
+      nearest = i;
+    }
+  }
+  double length = std::sqrt(best);
+  for (size_t i = nearest + 1; i < path.size(); ++i) length += (path[i] - path[i - 1]).norm();
+  return length;
+}
+
+bool Navigator::Replan(const Pose2& robot, double now_s, CycleResult* result) {
+  const Eigen::Vector2d start(robot.x, robot.y), goal(goal_->pose.x, goal_->pose.y);
+  const bool ompl = options_.global_planner == "ompl";
+  const PlanResult plan =
+      ompl ? PlanWithOmpl(costmap_, start, goal, options_.ompl) : astar_.Plan(costmap_, start, goal);
+  goal_->last_plan_s = now_s;
+  if (!plan.ok()) {
+    *result = Abort(ToString(plan.status));
+    return false;
+  }
+  goal_->path = ompl ? ResamplePolyline(plan.path_m, options_.smoother.resample_step_m)
+                     : SmoothPath(costmap_, plan.cells, options_.smoother);
+  if (plan.goal_moved && !goal_->path.empty()) {
+    // The goal cell was blocked: aim for the reachable cell the planner chose instead.
+    goal_->pose.x = goal_->path.back().x();
+    goal_->pose.y = goal_->path.back().y();
+  }
+  result->replanned = true;
+  return true;
+}
+
+CycleResult Navigator::Cycle(double now_s, const Pose2& robot, const Twist2& velocity,
+                             bool bumped) {
+  CycleResult result;
+  if (!goal_ || !has_map_) return result;
+  result.state = GoalState::kActive;
+  goal_->bumped = goal_->bumped || bumped;
+  if (options_.abort_on_bumper && goal_->bumped) return Abort("collision");
+  if (options_.goal_timeout_s > 0.0 && now_s - goal_->start_s > options_.goal_timeout_s) {
+    return Abort("timed_out");
+  }
+  const bool replan_due = goal_->path.empty() || !goal_->last_plan_s ||
+                          now_s < *goal_->last_plan_s ||
+                          now_s - *goal_->last_plan_s >= options_.replan_period_s;
+  if (replan_due && !Replan(robot, now_s, &result)) return result;
+
+  const teb::DistanceField field(costmap_.distance_field().data(), costmap_.width(),
+                                 costmap_.height(), costmap_.resolution_m(),
+                                 costmap_.origin_x_m(), costmap_.origin_y_m());
+  const teb::TebResult r = teb_.Plan(robot, velocity, goal_->path, goal_->pose, field);
+  if (r.status == teb::TebStatus::kGoalReached) {
+    char text[160];
+    std::snprintf(text, sizeof(text), "goal reached at (%.3f, %.3f), %.3f m off, %.2f m/s",
+                  robot.x, robot.y, std::hypot(goal_->pose.x - robot.x, goal_->pose.y - robot.y),
+                  std::hypot(velocity.vx, velocity.vy));
+    goal_.reset();
+    result.state = GoalState::kSucceeded;
+    result.message = text;
+    return result;
+  }
+  if (r.status != teb::TebStatus::kOk) {
+    if (!goal_->blocked_since_s) goal_->blocked_since_s = now_s;
+    if (now_s - *goal_->blocked_since_s > options_.collision_abort_s) {
+      return Abort(r.status == teb::TebStatus::kNoPath ? "no_path" : "collision");
+    }
+    teb_.Reset();
+    goal_->last_plan_s.reset();  // replan next cycle
+    return result;               // zero command this cycle
+  }
+  goal_->blocked_since_s.reset();
+  // Progress is the path length still to go: in a maze the straight-line distance to the goal
+  // can grow for a long time on the right way there.
+  const double remaining = RemainingPathLength(robot);
+  const double no_progress_s = now_s - goal_->progress_s;
+  if (remaining < goal_->best_remaining_m - options_.stuck_min_progress_m) {
+    goal_->best_remaining_m = remaining;
+    goal_->progress_s = now_s;
+    goal_->band_reset = false;
+  } else if (no_progress_s > options_.stuck_timeout_s) {
+    return Abort("stuck");
+  } else if (no_progress_s > options_.stuck_timeout_s / 3 && !goal_->band_reset) {
+    // Recovery before giving up: the band may sit in a local minimum; restart it from the path.
+    teb_.Reset();
+    goal_->band_reset = true;
+  }
+  result.cmd = r.cmd;
+  return result;
+}
+
+}  // namespace explore::nav

@@ -7,7 +7,7 @@ replan_period_s: 1.0       # global replanning period while a goal is active [s]
 stuck_timeout_s: 15.0      # abort "stuck" when the distance to the goal shrank by less than
 stuck_min_progress_m: 0.1  #   this within stuck_timeout_s [s], [m]
 goal_timeout_s: 120.0      # abort "timed_out" after this long on one goal, ROS time; 0 = never [s]
-collision_abort_s: 3.0     # abort "collision" after the local plan is blocked this long [s]
+collision_abort_s: 3.0     # abort "blocked" after the local plan is in collision this long [s]
 abort_on_bumper: true      # abort "collision" when /bumper reports contact
 costmap_publish_period_s: 1.0  # ~costmap publishing period [s]
 use_scan_obstacles: true   # mark the live scan's endpoints as obstacles (dynamic obstacles)

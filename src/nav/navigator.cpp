@@ -93,8 +93,8 @@ double Navigator::RemainingPathLength(const Pose2& robot) const {
 bool Navigator::Replan(const Pose2& robot, double now_s, CycleResult* result) {
   const Eigen::Vector2d start(robot.x, robot.y), goal(goal_->pose.x, goal_->pose.y);
   const bool ompl = options_.global_planner == "ompl";
-  const PlanResult plan =
-      ompl ? PlanWithOmpl(costmap_, start, goal, options_.ompl) : astar_.Plan(costmap_, start, goal);
+  const PlanResult plan = ompl ? PlanWithOmpl(costmap_, start, goal, options_.ompl)
+                               : astar_.Plan(costmap_, start, goal);
   goal_->last_plan_s = now_s;
   if (!plan.ok()) {
     *result = Abort(ToString(plan.status));
@@ -143,7 +143,9 @@ CycleResult Navigator::Cycle(double now_s, const Pose2& robot, const Twist2& vel
   if (r.status != teb::TebStatus::kOk) {
     if (!goal_->blocked_since_s) goal_->blocked_since_s = now_s;
     if (now_s - *goal_->blocked_since_s > options_.collision_abort_s) {
-      return Abort(r.status == teb::TebStatus::kNoPath ? "no_path" : "collision");
+      // "blocked": the local plan's first poses stay in collision. Only bumper contact is
+      // reported as "collision".
+      return Abort(r.status == teb::TebStatus::kNoPath ? "no_path" : "blocked");
     }
     teb_.Reset();
     goal_->last_plan_s.reset();  // replan next cycle

@@ -30,10 +30,10 @@ struct NavigatorOptions {
   OmplOptions ompl;
   std::string global_planner = "astar";  ///< "astar" (exact) or "ompl" (InformedRRT*)
   double replan_period_s = 1.0;          ///< global replanning period while active, s (0, inf)
-  double stuck_timeout_s = 15.0;         ///< abort "stuck" without stuck_min_progress_m in this long, s
+  double stuck_timeout_s = 15.0;         ///< abort "stuck" if no progress in this long, s
   double stuck_min_progress_m = 0.1;     ///< progress = decrease of the remaining path length, m
-  double goal_timeout_s = 120.0;         ///< abort "timed_out" after this long on a goal, 0 = never, s
-  double collision_abort_s = 3.0;        ///< abort when the local plan stays blocked this long, s
+  double goal_timeout_s = 120.0;         ///< abort "timed_out" after this long, 0 = never, s
+  double collision_abort_s = 3.0;        ///< abort "blocked" when in collision this long, s
   bool abort_on_bumper = true;           ///< abort "collision" on bumper contact
   bool use_scan_obstacles = true;        ///< the live scan's endpoints are obstacles too
 };
@@ -61,7 +61,8 @@ enum class GoalState {
 struct CycleResult {
   GoalState state = GoalState::kIdle;
   Twist2 cmd;           ///< body twist to command (zero unless kActive), m/s and rad/s
-  std::string message;  ///< the reason of an abort (no_path, collision, stuck, timed_out, ...)
+  /// Why a goal ended: no_path, blocked, collision (bumper contact), stuck, timed_out.
+  std::string message;
   bool replanned = false;  ///< a new global path this cycle (to publish)
 };
 

@@ -1,0 +1,60 @@
+#!/usr/bin/env python3
+"""rostest: one scripted episode on `complex` through the ROS graph (RosBackend of the decision
+node) and through the in-process core (CoreBackend), compared step by step."""
+
+from __future__ import annotations
+
+import unittest
+
+import rospy
+import rostest
+
+from explore import config
+from explore.decision import load_agent_config
+from explore.env import CoreBackend
+from explore.exploration import Episode
+from explore.nodes.decision import PARAMS, RosBackend
+
+# Goal points (map frame: the start pose, x ahead) that are valid when chosen on `complex`.
+POINTS = [(2.6, 0.6), (4.2, 1.4), (6.2, 1.8), (4.6, 1.4), (2.6, -0.2)]
+
+
+def play(episode: Episode) -> list[dict]:
+    episode.start()
+    steps = [{"rho": episode.rho(), "path_length_m": 0.0, "outcome": "start", "target": "-"}]
+    for x, y in POINTS:
+        _, result, info = episode.step(episode.actions.index(x, y))
+        steps.append(info)
+        if result.terminated or result.truncated:
+            break
+    return steps
+
+
+class ParityTest(unittest.TestCase):
+    def test_same_episode_on_both_backends(self) -> None:
+        rospy.init_node("parity_test")
+        cfg = load_agent_config()
+        params = {k: d for k, (d, _) in PARAMS.items()}
+        params |= {"world": str(config.resolve_world("complex")), "seed": 0}
+        ros = play(Episode(cfg, RosBackend(params)))
+        core = play(Episode(cfg, CoreBackend("complex", seed=0)))
+        for i, (r, c) in enumerate(zip(ros, core, strict=False)):
+            print(
+                f"step {i}: ros {r['target']}/{r['outcome']} rho {r['rho']:.3f} "
+                f"L {r['path_length_m']:.2f} | core {c['target']}/{c['outcome']} "
+                f"rho {c['rho']:.3f} L {c['path_length_m']:.2f}"
+            )
+        self.assertEqual(len(ros), len(core))
+        self.assertGreaterEqual(len(ros), 4, "the scripted episode ended early")
+        for r, c in zip(ros, core, strict=True):
+            self.assertEqual((r["target"], r["outcome"]), (c["target"], c["outcome"]))
+            self.assertAlmostEqual(r["rho"], c["rho"], delta=0.02)
+        self.assertAlmostEqual(
+            ros[-1]["path_length_m"],
+            core[-1]["path_length_m"],
+            delta=0.05 * core[-1]["path_length_m"],
+        )
+
+
+if __name__ == "__main__":
+    rostest.rosrun("explore", "backend_parity", ParityTest)

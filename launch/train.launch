@@ -23,32 +23,46 @@
   <arg name="real_time_factor" default="0.0" doc="0 = lockstep, as fast as the nodes allow"/>
   <arg name="rviz" default="false"/>
   <arg name="record" default="false" doc="bag of the run in run_dir (launch/record.launch)"/>
+  <arg name="backend" default="ros"
+       doc="ros: the ROS graph below | core: the same C++ stack in one process (rosrun explore train)"/>
+  <arg name="envs" default="2" doc="backend core: environments stepping in parallel"/>
+  <arg name="ros" value="$(eval backend == 'ros')"/>
 
-  <include file="$(find explore)/launch/sim_nav.launch">
-    <arg name="world_yaml" value="$(arg world_yaml)"/>
-    <arg name="map" value="slam"/>
-    <arg name="real_time_factor" value="$(arg real_time_factor)"/>
-    <arg name="seed" value="$(arg seed)"/>
-    <arg name="rviz" value="$(arg rviz)"/>
-  </include>
-  <node pkg="explore" type="explore_decision" name="explore_decision" output="screen"
-        required="true">
-    <param name="mode" value="$(arg mode)"/>
-    <param name="world" value="$(arg world_yaml)"/>
-    <param name="agent_config" value="$(arg agent_config)"/>
-    <param name="reward" value="$(arg reward)"/>
-    <param name="network" value="$(arg network)"/>
-    <param name="seed" value="$(arg seed)"/>
-    <param name="steps" value="$(arg steps)"/>
-    <param name="episodes" value="$(arg episodes)"/>
-    <param name="run_dir" value="$(arg run_dir)"/>
-    <param name="resume" value="$(arg resume)"/>
-    <param name="checkpoint" value="$(arg checkpoint)"/>
-    <param name="checkpoint_every" value="$(arg checkpoint_every)"/>
-    <param name="render_every" value="$(arg render_every)"/>
-    <param name="start_mode" value="$(arg start_mode)"/>
-  </node>
-  <include if="$(arg record)" file="$(find explore)/launch/record.launch">
-    <arg name="prefix" value="$(arg run_dir)/$(arg mode)"/>
-  </include>
+  <node unless="$(arg ros)" pkg="explore" type="train" name="train" output="screen" required="true"
+        args="--backend core --mode $(arg mode) --world $(arg world_yaml) --run_dir $(arg run_dir)
+              --steps $(arg steps) --episodes $(arg episodes) --seed $(arg seed) --envs $(arg envs)
+              --agent_config $(arg agent_config) --checkpoint_every $(arg checkpoint_every)
+              --render_every $(arg render_every) --start_mode '$(arg start_mode)'
+              --resume $(arg resume) --reward '$(arg reward)' --network '$(arg network)'
+              --checkpoint '$(arg checkpoint)'"/>
+
+  <group if="$(arg ros)">
+    <include file="$(find explore)/launch/sim_nav.launch">
+      <arg name="world_yaml" value="$(arg world_yaml)"/>
+      <arg name="map" value="slam"/>
+      <arg name="real_time_factor" value="$(arg real_time_factor)"/>
+      <arg name="seed" value="$(arg seed)"/>
+      <arg name="rviz" value="$(arg rviz)"/>
+    </include>
+    <node pkg="explore" type="explore_decision" name="explore_decision" output="screen"
+          required="true">
+      <param name="mode" value="$(arg mode)"/>
+      <param name="world" value="$(arg world_yaml)"/>
+      <param name="agent_config" value="$(arg agent_config)"/>
+      <param name="reward" value="$(arg reward)"/>
+      <param name="network" value="$(arg network)"/>
+      <param name="seed" value="$(arg seed)"/>
+      <param name="steps" value="$(arg steps)"/>
+      <param name="episodes" value="$(arg episodes)"/>
+      <param name="run_dir" value="$(arg run_dir)"/>
+      <param name="resume" value="$(arg resume)"/>
+      <param name="checkpoint" value="$(arg checkpoint)"/>
+      <param name="checkpoint_every" value="$(arg checkpoint_every)"/>
+      <param name="render_every" value="$(arg render_every)"/>
+      <param name="start_mode" value="$(arg start_mode)"/>
+    </node>
+    <include if="$(arg record)" file="$(find explore)/launch/record.launch">
+      <arg name="prefix" value="$(arg run_dir)/$(arg mode)"/>
+    </include>
+  </group>
 </launch>

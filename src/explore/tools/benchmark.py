@@ -1,6 +1,6 @@
 """Component speed side by side with reference libraries, measured in the same run.
 
-    benchmark [--only lidar,sim,astar,teb,ompl,slam,per,train] [--json out.json] [--quick]
+    benchmark [--only lidar,sim,astar,teb,ompl,slam,per,train,env] [--json out.json] [--quick]
 
 Each benchmark prints human-readable lines and adds one entry to the JSON document:
   lidar: our exact ray caster against pybullet's rayTestBatch on the same rays (one thread),
@@ -15,6 +15,8 @@ Each benchmark prints human-readable lines and adds one entry to the JSON docume
   slam:  SLAM core scans per second on simulator scans and on the Intel lab log.
   per:   our prioritized replay against cpprb: capacity 100k, batch 32, (3, 64, 64) uint8
          states, one sample + priority update per op.
+  env:   the in-process backend (one environment, and one per core on threads) against the
+         ROS graph, random valid goals on `complex`: sim seconds per wall second, decisions/s.
   train: train.launch on `simple` through the ROS graph: decisions per wall second and the
          real-time factor of the whole graph (simulator, SLAM, navigation, learner).
 Ratios, not absolute times, are the figures to compare across machines.
@@ -543,6 +545,75 @@ def bench_slam(quick: bool) -> Result:
     return res
 
 
+def drive_random_valid(backend: Any, decisions: int, seed: int) -> tuple[float, float, int]:
+    """Decisions of a uniform random policy over the valid targets on a backend, episodes
+    restarted as they end. Returns (simulated seconds, wall seconds, decisions)."""
+    from explore.decision import load_agent_config
+    from explore.exploration import Episode
+
+    ep = Episode(load_agent_config(), backend)
+    rng = np.random.default_rng(seed)
+    wall0 = time.perf_counter()
+    ep.start()
+    clock0 = ep.obs.sim_time_s
+    for _ in range(decisions):
+        valid = np.flatnonzero(ep.valid_mask())
+        _, result, _ = ep.step(int(rng.choice(valid)) if len(valid) else 0)
+        if result.terminated or result.truncated:
+            ep.start()
+    return ep.obs.sim_time_s - clock0, time.perf_counter() - wall0, decisions
+
+
+def bench_env(quick: bool) -> Result:
+    """The in-process backend (simulator + SLAM + navigator in C++) against the ROS graph on
+    the same world and policy: simulated seconds per wall second and decisions per second."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    from explore.env import CoreBackend
+    from explore.nodes.decision import PARAMS, RosBackend
+    from explore.rosgraph import launched
+
+    world, n = "complex", (10 if quick else 40)
+    sim_s, wall_s, _ = drive_random_valid(CoreBackend(world, seed=1), n, seed=1)
+    core_rtf, core_dps = sim_s / wall_s, n / wall_s
+    print(f"env: core {core_rtf:.1f}x real time, {core_dps:.2f} decisions/s ({n} on {world})")
+
+    workers = os.cpu_count() or 2
+    backends = [CoreBackend(world, seed=1 + i) for i in range(workers)]
+    t0 = time.perf_counter()
+    with ThreadPoolExecutor(workers) as pool:
+        runs = list(pool.map(lambda b: drive_random_valid(b, n, seed=1), backends))
+    wall = time.perf_counter() - t0
+    par_rtf = sum(r[0] for r in runs) / wall
+    print(f"env: {workers} core environments on threads: {par_rtf:.1f}x real time in all")
+
+    import rospy
+
+    launch = config.PACKAGE_DIR / "launch" / "sim_nav.launch"
+    n_ros = max(5, n // 4)
+    with launched(launch, {"world": world, "map": "slam", "seed": 1}):
+        rospy.init_node("bench_env", anonymous=True, disable_signals=True)
+        params = {k: d for k, (d, _) in PARAMS.items()}
+        params |= {"world": str(config.resolve_world(world)), "seed": 1}
+        ros_sim, ros_wall, _ = drive_random_valid(RosBackend(params), n_ros, seed=1)
+        rospy.signal_shutdown("done")
+    ros_rtf, ros_dps = ros_sim / ros_wall, n_ros / ros_wall
+    print(f"env: ROS graph {ros_rtf:.1f}x real time, {ros_dps:.2f} decisions/s ({n_ros})")
+    res = {
+        "core_rtf": core_rtf,
+        "core_parallel_rtf": par_rtf,
+        "ros_rtf": ros_rtf,
+        "core_decisions_per_s": core_dps,
+        "ros_decisions_per_s": ros_dps,
+        "speedup": core_rtf / ros_rtf,
+        "decisions_speedup": core_dps / ros_dps,
+        "parallel_envs": workers,
+        "world": world,
+    }
+    print(f"env: speedup {res['speedup']:.1f}x in sim time per wall second over the ROS graph")
+    return res
+
+
 def bench_train(quick: bool) -> Result:
     """train.launch on `simple` through the ROS graph: decisions per wall second and the real-time
     factor of the whole graph (simulator, SLAM, navigation and learner in lockstep)."""
@@ -588,6 +659,7 @@ BENCHMARKS: dict[str, Callable[[bool], Result]] = {
     "per": bench_per,
     "slam": bench_slam,
     "train": bench_train,
+    "env": bench_env,
 }
 
 

@@ -22,6 +22,16 @@ from pathlib import Path
 from explore import config
 
 
+def _bool(text: str) -> bool:
+    if text.lower() not in ("true", "false", "1", "0"):
+        raise argparse.ArgumentTypeError(f"expected true or false, not '{text}'")
+    return text.lower() in ("true", "1")
+
+
+def _path(text: str) -> Path | None:
+    return Path(text) if text else None  # launch files pass '' for "none"
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="train", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
@@ -32,8 +42,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--run_dir", type=Path, required=True)
     p.add_argument("--steps", type=int, default=10000, help="train: decisions in total")
     p.add_argument("--episodes", type=int, default=0, help="episodes in total; 0 = no limit")
-    p.add_argument("--resume", action="store_true")
-    p.add_argument("--checkpoint", type=Path, help="eval: the trained checkpoint")
+    p.add_argument(
+        "--resume", nargs="?", const=True, default=False, type=_bool, help="continue run_dir"
+    )
+    p.add_argument("--checkpoint", type=_path, help="eval: the trained checkpoint")
     p.add_argument("--agent_config", type=Path, default=config.CONFIG_DIR / "agent.yaml")
     p.add_argument("--reward", default="", help="entropy | known_points (default: agent.yaml)")
     p.add_argument("--network", default="", help="thesis_cnn | resnet (default: agent.yaml)")
@@ -102,7 +114,9 @@ def run_ros(args: argparse.Namespace) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
+    argv = sys.argv[1:] if argv is None else argv
+    # roslaunch appends __name:= and __log:= to a node's arguments.
+    args = build_parser().parse_args([a for a in argv if not a.startswith("__")])
     try:
         return run_core(args) if args.backend == "core" else run_ros(args)
     except (ValueError, FileExistsError, RuntimeError) as e:

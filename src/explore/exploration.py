@@ -173,13 +173,18 @@ class Episode:
         )
 
     def step(self, action: int) -> tuple[np.ndarray, StepResult, dict[str, Any]]:
-        """One decision: goal of action, navigate if the target is valid, reward and metrics."""
+        """One decision: goal of action (eq. 3.16, 3.17), navigate if valid, reward, metrics."""
+        return self.step_to(self.actions.goal(action, self.obs.pose))
+
+    def step_to(
+        self, goal: tuple[float, float, float]
+    ) -> tuple[np.ndarray, StepResult, dict[str, Any]]:
+        """One decision to any goal (x, y, yaw) in the map frame (baselines use frontier cells);
+        classified, navigated and rewarded exactly like an action's goal."""
         before = self.obs
         m = before.map
-        goal = self.actions.goal(action, before.pose)
-        target = TARGET_NAMES[
-            int(self.actions.classify(m.grid, m.resolution_m, m.origin_xy_m)[action])
-        ]
+        cls = self.actions.classify_points([goal[:2]], m.grid, m.resolution_m, m.origin_xy_m)
+        target = TARGET_NAMES[int(cls[0])]
         if target == "valid":
             nav, self.obs = self.backend.navigate(goal)
         else:

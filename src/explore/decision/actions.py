@@ -76,11 +76,22 @@ class ActionSpace:
         self, grid: np.ndarray, resolution_m: float, origin_xy_m: Sequence[float]
     ) -> np.ndarray:
         """int8 [n]: VALID, UNKNOWN or OBSTACLE for every action on this grid (eq. 3.10)."""
+        return self.classify_points(self.points, grid, resolution_m, origin_xy_m)
+
+    def classify_points(
+        self,
+        points: np.ndarray,
+        grid: np.ndarray,
+        resolution_m: float,
+        origin_xy_m: Sequence[float],
+    ) -> np.ndarray:
+        """int8 [len(points)]: the class of any map-frame points [m] by the rules of eq. 3.10."""
         a = self.cfg.actions
         thr = self.cfg.grid.occupied_threshold
-        out = np.full(self.n, UNKNOWN, np.int8)
-        col = np.floor((self.points[:, 0] - origin_xy_m[0]) / resolution_m).astype(np.int64)
-        row = np.floor((self.points[:, 1] - origin_xy_m[1]) / resolution_m).astype(np.int64)
+        points = np.asarray(points, np.float64).reshape(-1, 2)
+        out = np.full(len(points), UNKNOWN, np.int8)
+        col = np.floor((points[:, 0] - origin_xy_m[0]) / resolution_m).astype(np.int64)
+        row = np.floor((points[:, 1] - origin_xy_m[1]) / resolution_m).astype(np.int64)
         on = (col >= 0) & (col < grid.shape[1]) & (row >= 0) & (row < grid.shape[0])
         r, c = row[on], col[on]
         values = grid[r, c]
@@ -98,7 +109,7 @@ class ActionSpace:
                 rescue = (status == UNKNOWN) & (d_fr[r, c] <= a.frontier_radius_m)
                 status[rescue] = VALID
         out[on] = status
-        out[~self.window.in_area(self.points[:, 0], self.points[:, 1])] = OBSTACLE
+        out[~self.window.in_area(points[:, 0], points[:, 1])] = OBSTACLE
         return out
 
     def valid_mask(

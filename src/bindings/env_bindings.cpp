@@ -64,7 +64,12 @@ void BindEnv(py::module_& m) {
       .def_readonly("scans", &env::EnvStats::scans)
       .def_readonly("control_cycles", &env::EnvStats::control_cycles)
       .def_readonly("maps", &env::EnvStats::maps)
-      .def_readonly("goals", &env::EnvStats::goals);
+      .def_readonly("goals", &env::EnvStats::goals)
+      .def_readonly("physics_s", &env::EnvStats::physics_s)
+      .def_readonly("slam_s", &env::EnvStats::slam_s)
+      .def_readonly("map_s", &env::EnvStats::map_s)
+      .def_readonly("scan_layer_s", &env::EnvStats::scan_layer_s)
+      .def_readonly("control_s", &env::EnvStats::control_s);
 
   py::class_<ExploreEnv>(m, "ExploreEnv",
                          "Simulator + SLAM + navigator stepped in-process (explore/env)")

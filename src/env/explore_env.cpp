@@ -1,11 +1,25 @@
 #include "explore/env/explore_env.hpp"
 
+#include <chrono>
 #include <cmath>
 
 namespace explore::env {
 namespace {
 
 double WrapAngle(double a) { return std::atan2(std::sin(a), std::cos(a)); }
+
+/// Adds the wall time of its scope to a counter, seconds.
+class ScopedTimer {
+ public:
+  explicit ScopedTimer(double* total) : total_(total), start_(std::chrono::steady_clock::now()) {}
+  ~ScopedTimer() {
+    *total_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+  }
+
+ private:
+  double* total_;
+  std::chrono::steady_clock::time_point start_;
+};
 
 }  // namespace
 
@@ -35,7 +49,11 @@ Pose2 ExploreEnv::Reset(sim::StartMode mode, const Pose2& pose, int64_t seed) {
 }
 
 bool ExploreEnv::Step() {
-  const bool scanned = sim_.Step();
+  bool scanned = false;
+  {
+    ScopedTimer timer(&stats_.physics_s);
+    scanned = sim_.Step();
+  }
   bumped_ = bumped_ || sim_.bumper().any();
   if (recording_) {
     const Pose2& odom = sim_.odom_pose();
@@ -51,10 +69,15 @@ void ExploreEnv::OnScan() {
   const sim::LaserScan& scan = sim_.last_scan();
   const double now = scan.stamp_s;
   ++stats_.scans;
-  const bool keyframe = slam_.AddScan(now, sim_.odom_pose(), scan.ranges_m, scan.angle_min_rad,
-                                      scan.angle_increment_rad, scan.range_min_m, scan.range_max_m);
-  dirty_ = dirty_ || keyframe;
+  {
+    ScopedTimer timer(&stats_.slam_s);
+    const bool keyframe =
+        slam_.AddScan(now, sim_.odom_pose(), scan.ranges_m, scan.angle_min_rad,
+                      scan.angle_increment_rad, scan.range_min_m, scan.range_max_m);
+    dirty_ = dirty_ || keyframe;
+  }
   if (dirty_ && (!has_map_ || now - last_map_s_ >= options_.map_update_interval_s)) {
+    ScopedTimer timer(&stats_.map_s);
     map_ = slam_.BuildMap(options_.map_resolution_m);
     navigator_.SetMap(map_);
     has_map_ = true;
@@ -64,12 +87,18 @@ void ExploreEnv::OnScan() {
     ++stats_.maps;
   }
   const Pose2 robot = pose();
-  navigator_.SetScanObstacles(nav::ScanEndpoints(Compose(robot, options_.slam.sensor_pose),
-                                                 scan.ranges_m, scan.angle_min_rad,
-                                                 scan.angle_increment_rad, scan.range_min_m,
-                                                 scan.range_max_m));
+  {
+    ScopedTimer timer(&stats_.scan_layer_s);
+    navigator_.SetScanObstacles(nav::ScanEndpoints(Compose(robot, options_.slam.sensor_pose),
+                                                   scan.ranges_m, scan.angle_min_rad,
+                                                   scan.angle_increment_rad, scan.range_min_m,
+                                                   scan.range_max_m));
+  }
   if (!navigator_.active()) return;
-  last_cycle_ = navigator_.Cycle(now, robot, sim_.velocity(), bumped_);
+  {
+    ScopedTimer timer(&stats_.control_s);
+    last_cycle_ = navigator_.Cycle(now, robot, sim_.velocity(), bumped_);
+  }
   bumped_ = false;
   ++stats_.control_cycles;
   sim_.SetCommand(last_cycle_.state == nav::GoalState::kActive ? last_cycle_.cmd : Twist2{});

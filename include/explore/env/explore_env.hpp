@@ -45,12 +45,17 @@ struct NavOutcome {
   std::vector<Eigen::Vector2d> trajectory;  ///< robot in the map frame at each scan, m
 };
 
-/// Counters since construction (for benchmarks).
+/// Counters and wall time per stage since construction (for benchmarks), seconds.
 struct EnvStats {
   int64_t scans = 0;
   int64_t control_cycles = 0;
   int64_t maps = 0;
   int64_t goals = 0;
+  double physics_s = 0.0;    ///< simulator steps (motion, contacts, lidar)
+  double slam_s = 0.0;       ///< Slam::AddScan
+  double map_s = 0.0;        ///< Slam::BuildMap and the costmap's static layer
+  double scan_layer_s = 0.0; ///< the costmap's scan obstacle layer
+  double control_s = 0.0;    ///< Navigator::Cycle (A* replanning and TEB)
 };
 
 class ExploreEnv {

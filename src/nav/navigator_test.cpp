@@ -1,0 +1,112 @@
+#include "explore/nav/navigator.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+namespace explore::nav {
+namespace {
+
+// A 4 x 2 m room at 0.05 m with 0.1 m walls; optionally a closed box around (3, 1).
+grid::GridMap Room(bool enclosed_goal) {
+  grid::GridMap m;
+  m.width = 80;
+  m.height = 40;
+  m.resolution_m = 0.05;
+  m.cells.assign(static_cast<size_t>(m.width) * m.height, 0);
+  for (int y = 0; y < m.height; ++y) {
+    for (int x = 0; x < m.width; ++x) {
+      const bool wall = x < 2 || y < 2 || x >= m.width - 2 || y >= m.height - 2;
+      const bool box = enclosed_goal && x >= 52 && x <= 68 && y >= 12 && y <= 28 &&
+                       (x <= 53 || x >= 67 || y <= 13 || y >= 27);
+      if (wall || box) m.cells[static_cast<size_t>(y) * m.width + x] = 100;
+    }
+  }
+  return m;
+}
+
+NavigatorOptions Options() {
+  NavigatorOptions o;
+  sim::FootprintOptions fp;
+  ApplyFootprint(fp, &o);
+  o.costmap.unknown_padding_m = 0.0;
+  return o;
+}
+
+// Moves the robot by the navigator's commands at 10 Hz (a perfect base) until the goal ends.
+CycleResult Drive(Navigator& nav, Pose2* robot, double* t, int max_cycles = 400) {
+  Twist2 velocity;
+  for (int i = 0; i < max_cycles; ++i) {
+    const CycleResult r = nav.Cycle(*t, *robot, velocity, false);
+    if (r.state != GoalState::kActive) return r;
+    *robot = Compose(*robot, Pose2{0.1 * r.cmd.vx, 0.1 * r.cmd.vy, 0.1 * r.cmd.wz});
+    velocity = r.cmd;
+    *t += 0.1;
+  }
+  return {};
+}
+
+TEST(Navigator, ReachesAGoalAndGoesIdle) {
+  Navigator nav(Options());
+  nav.SetMap(Room(false));
+  Pose2 robot{0.5, 1.0, 0.0};
+  double t = 0.0;
+  nav.SetGoal({3.3, 1.4, 0.0}, t);
+  EXPECT_TRUE(nav.active());
+  const CycleResult r = Drive(nav, &robot, &t);
+  EXPECT_EQ(r.state, GoalState::kSucceeded) << r.message;
+  EXPECT_NEAR(robot.x, 3.3, 0.2);
+  EXPECT_NEAR(robot.y, 1.4, 0.2);
+  EXPECT_FALSE(nav.active());
+  EXPECT_EQ(nav.Cycle(t, robot, {}, false).state, GoalState::kIdle);
+}
+
+TEST(Navigator, TypedAborts) {
+  {  // A goal inside a closed box, beyond the goal tolerance: no path.
+    NavigatorOptions o = Options();
+    o.astar.goal_tolerance_m = 0.1;
+    Navigator nav(o);
+    nav.SetMap(Room(true));
+    nav.SetGoal({3.0, 1.0, 0.0}, 0.0);
+    const CycleResult r = nav.Cycle(0.0, {0.5, 1.0, 0.0}, {}, false);
+    EXPECT_EQ(r.state, GoalState::kAborted);
+    EXPECT_EQ(r.message, "no_path");
+  }
+  {  // Bumper contact.
+    Navigator nav(Options());
+    nav.SetMap(Room(false));
+    nav.SetGoal({3.0, 1.0, 0.0}, 0.0);
+    EXPECT_EQ(nav.Cycle(0.0, {0.5, 1.0, 0.0}, {}, true).message, "collision");
+  }
+  {  // A robot that does not move: stuck after stuck_timeout_s; timed_out first if shorter.
+    NavigatorOptions o = Options();
+    o.stuck_timeout_s = 2.0;
+    Navigator nav(o);
+    nav.SetMap(Room(false));
+    nav.SetGoal({3.0, 1.0, 0.0}, 0.0);
+    CycleResult r;
+    for (double t = 0.0; t < 5.0 && (r.state == GoalState::kActive || t == 0.0); t += 0.1) {
+      r = nav.Cycle(t, {0.5, 1.0, 0.0}, {}, false);
+    }
+    EXPECT_EQ(r.message, "stuck");
+    o.goal_timeout_s = 1.0;
+    Navigator timed(o);
+    timed.SetMap(Room(false));
+    timed.SetGoal({3.0, 1.0, 0.0}, 0.0);
+    EXPECT_EQ(timed.Cycle(1.5, {0.5, 1.0, 0.0}, {}, false).message, "timed_out");
+  }
+}
+
+TEST(Navigator, ScanEndpointsKeepValidReturnsInTheMapFrame) {
+  const std::vector<float> ranges{1.0f, std::numeric_limits<float>::infinity(), 0.05f, 2.0f};
+  // Laser at (1, 2) facing +y; beams at 0, 90, 180, 270 degrees.
+  const auto points = ScanEndpoints({1.0, 2.0, M_PI / 2}, ranges, 0.0, M_PI / 2, 0.1, 10.0);
+  ASSERT_EQ(points.size(), 2u);
+  EXPECT_NEAR(points[0].x(), 1.0, 1e-12);
+  EXPECT_NEAR(points[0].y(), 3.0, 1e-12);
+  EXPECT_NEAR(points[1].x(), 3.0, 1e-12);  // 270 degrees of the laser = +x of the map
+  EXPECT_NEAR(points[1].y(), 2.0, 1e-12);
+}
+
+}  // namespace
+}  // namespace explore::nav

@@ -1,0 +1,98 @@
+"""The gymnasium API of the in-process backend on the real core, and the baseline policies on
+hand-built maps with exact values."""
+
+import math
+
+import numpy as np
+import pytest
+
+from explore.decision import AgentConfig
+from explore.env import ExploreEnv
+from explore.exploration import Episode, MapView, Observation
+from explore.policies import FrontierPolicy, NearestFrontierPolicy, find_frontiers
+
+
+def test_gym_api_on_the_core_backend_is_deterministic_for_a_seed() -> None:
+    def play(seed: int) -> list[tuple]:
+        env = ExploreEnv("simple", seed=seed)
+        obs, info = env.reset()
+        assert env.observation_space.contains(obs)
+        assert 0.3 < info["rho"] < 1.0
+        ep = env.episode
+        out = []
+        for x, y in [(1.4, 0.2), (3.0, 1.0)]:
+            obs, reward, terminated, truncated, info = env.step(ep.actions.index(x, y))
+            assert env.observation_space.contains(obs)
+            for key in ("rho", "path_cost", "efficiency", "path_length_m", "outcome"):
+                assert key in info
+            out.append((reward, terminated, truncated, info["rho"], info["path_length_m"]))
+            if terminated or truncated:
+                break
+        return out
+
+    a, b = play(3), play(3)
+    assert a == b
+    assert a[0][4] > 0.5  # the first goal is 1.4 m away and was driven to
+
+
+class MapOnly:
+    """A backend that only serves a fixed map (policies read nothing else)."""
+
+    world_name = "hand"
+
+    def __init__(self, grid: np.ndarray) -> None:
+        self.grid = grid
+
+    def reset(self) -> Observation:
+        return Observation(MapView(self.grid, 0.1, (0.0, 0.0)), (0.5, 0.5, 0.0))
+
+    def truth_free_area_m2(self):
+        return None
+
+    def completion_ratio(self):
+        return None
+
+    def step_limit(self):
+        return None
+
+
+def hand_map() -> np.ndarray:
+    """3 x 2 m, all known except two unknown strips: a 1.0 m one along the top of the left
+    half and a 0.5 m one along the top of the far right."""
+    g = np.zeros((20, 30), np.int8)
+    g[0, :] = g[:, 0] = g[:, -1] = 100
+    g[-1, :] = 100
+    g[-1, 2:12] = -1  # 10 unknown cells on the top row: frontier below them, 1.0 m
+    g[-1, 24:29] = -1  # 5 cells: 0.5 m, under min_frontier_size_m
+    return g
+
+
+def small_cfg() -> AgentConfig:
+    cfg = AgentConfig()
+    cfg.state.window_size_m = (3.2, 3.2)
+    cfg.state.input_size_px = 16
+    return cfg
+
+
+def test_frontiers_are_clustered_and_sized_in_metres() -> None:
+    ep = Episode(small_cfg(), MapOnly(hand_map()))
+    ep.start()
+    fronts = sorted(find_frontiers(ep), key=lambda f: f.size_m)
+    # The window (3.2 m centred on the robot) is all explorable, so the map's edge is no
+    # frontier where walls close it; the two strips give one cluster each.
+    assert [round(f.size_m, 6) for f in fronts] == [0.5, 1.0]
+    big = fronts[1]
+    assert big.goal_xy[1] == pytest.approx(1.85)  # the free row under the unknown strip
+    assert big.distance_m == pytest.approx(math.hypot(0.05, 1.85 - 0.5))  # cell x 0.45 m
+
+
+def test_frontier_policy_cost_blacklist_and_done() -> None:
+    ep = Episode(small_cfg(), MapOnly(hand_map()))
+    ep.start()
+    policy = FrontierPolicy()
+    goal = policy.goal(ep)
+    assert goal is not None and goal[1] == pytest.approx(1.85)  # the 0.5 m one is too small
+    assert goal[0] < 1.3
+    policy.feedback(goal, {"nav": "failed", "outcome": "nav_failed"})
+    assert policy.goal(ep) is None  # blacklisted, nothing else is big enough
+    assert NearestFrontierPolicy().goal(ep) is not None  # no minimum size

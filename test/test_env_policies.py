@@ -78,10 +78,10 @@ def test_frontiers_are_clustered_and_sized_in_metres() -> None:
     ep = Episode(small_cfg(), MapOnly(hand_map()))
     ep.start()
     fronts = sorted(find_frontiers(ep), key=lambda f: f.size_m)
-    # The window (3.2 m centred on the robot) is all explorable, so the map's edge is no
-    # frontier where walls close it; the two strips give one cluster each.
-    assert [round(f.size_m, 6) for f in fronts] == [0.5, 1.0]
-    big = fronts[1]
+    # Walls close the map's edge except at the strips. The 0.5 m strip sits in the corner:
+    # none of its cells is clear of the walls by 0.15 m (eq. 3.10), so it offers no goal.
+    assert [round(f.size_m, 6) for f in fronts] == [1.0]
+    big = fronts[0]
     assert big.goal_xy[1] == pytest.approx(1.85)  # the free row under the unknown strip
     assert big.distance_m == pytest.approx(math.hypot(0.05, 1.85 - 0.5))  # cell x 0.45 m
 
@@ -93,6 +93,6 @@ def test_frontier_policy_cost_blacklist_and_done() -> None:
     goal = policy.goal(ep)
     assert goal is not None and goal[1] == pytest.approx(1.85)  # the 0.5 m one is too small
     assert goal[0] < 1.3
-    policy.feedback(goal, {"nav": "failed", "outcome": "nav_failed"})
+    policy.feedback(goal, {"nav": "failed", "outcome": "nav_failed", "entropy_reduction": 0.0})
     assert policy.goal(ep) is None  # blacklisted, nothing else is big enough
     assert NearestFrontierPolicy().goal(ep) is not None  # no minimum size

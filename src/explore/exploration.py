@@ -180,10 +180,13 @@ class Episode:
         self, goal: tuple[float, float, float]
     ) -> tuple[np.ndarray, StepResult, dict[str, Any]]:
         """One decision to any goal (x, y, yaw) in the map frame (baselines use frontier cells);
-        classified, navigated and rewarded exactly like an action's goal."""
+        classified (by the map alone: the window bounds only the action grid), navigated and
+        rewarded exactly like an action's goal."""
         before = self.obs
         m = before.map
-        cls = self.actions.classify_points([goal[:2]], m.grid, m.resolution_m, m.origin_xy_m)
+        cls = self.actions.classify_points(
+            [goal[:2]], m.grid, m.resolution_m, m.origin_xy_m, within_window=False
+        )
         target = TARGET_NAMES[int(cls[0])]
         if target == "valid":
             nav, self.obs = self.backend.navigate(goal)

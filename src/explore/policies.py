@@ -6,10 +6,13 @@ map and pose, as a robot would).
   than min_frontier_size_m dropped; cost = potential_scale * distance - gain_scale * size, with
   the distance from the robot to the cluster's nearest cell and the size the cluster's length,
   both in metres (explore_lite multiplies both by the resolution once more; the ranking is the
-  same up to scale); the goal is the cluster's cell nearest its centroid (explore_lite sends the
-  centroid itself, which can lie in unknown or occupied space on a curved frontier). A goal
-  whose navigation fails or does not move the robot is blacklisted (any later goal within
-  blacklist_radius_m of it is skipped). Finished when no frontier remains.
+  same up to scale); the goal is the cluster's valid cell (eq. 3.10: clear of obstacles) nearest
+  its centroid (explore_lite sends the centroid itself, which can lie in unknown or occupied
+  space on a curved frontier). A goal
+  whose navigation fails, that does not move the robot, or whose step reveals almost nothing
+  (a frontier the lidar cannot see past: explore_lite's "no progress" blacklisting) is
+  blacklisted: any later goal within blacklist_radius_m of it is skipped. Finished when no
+  frontier remains.
 - `NearestFrontierPolicy`: the same with gain_scale 0 and no minimum size.
 - `RandomValidPolicy`: a uniform random action among the valid targets (eq. 3.10).
 - `AgentPolicy`: a trained D3QN agent, greedy.
@@ -26,6 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import ndimage
 
+from explore.decision.actions import VALID
 from explore.decision.state import frontier_cells
 from explore.exploration import Episode
 
@@ -40,6 +44,7 @@ class FrontierOptions:
     gain_scale: float = 1.0  # weight of the frontier's size [1/m]
     min_frontier_size_m: float = 0.75  # shorter frontiers are ignored [m]
     blacklist_radius_m: float = 0.5  # goals this close to a failed one are skipped [m]
+    min_gain_nat_m2: float = 0.05  # a goal whose step revealed less is blacklisted [nat m^2]
 
 
 @dataclass
@@ -54,7 +59,8 @@ def find_frontiers(episode: Episode) -> list[Frontier]:
     """Frontier clusters of the episode's current map (8-connected components)."""
     m, pose = episode.obs.map, episode.obs.pose
     thr = episode.cfg.grid.occupied_threshold
-    cells = frontier_cells(m.grid, thr, m.resolution_m, m.origin_xy_m, episode.window)
+    # The whole map: the state window bounds only the action grid, not a baseline's goals.
+    cells = frontier_cells(m.grid, thr, m.resolution_m, m.origin_xy_m)
     labels, n = ndimage.label(cells, structure=np.ones((3, 3), bool))
     if n == 0:
         return []
@@ -62,12 +68,22 @@ def find_frontiers(episode: Episode) -> list[Frontier]:
     ids = labels[rows, cols]
     xs = m.origin_xy_m[0] + (cols + 0.5) * m.resolution_m
     ys = m.origin_xy_m[1] + (rows + 0.5) * m.resolution_m
+    # Goals must be valid targets (clear of obstacles, eq. 3.10) like any other policy's.
+    valid = (
+        episode.actions.classify_points(
+            np.stack([xs, ys], 1), m.grid, m.resolution_m, m.origin_xy_m
+        )
+        == VALID
+    )
     out = []
     for k in range(1, n + 1):
         sel = ids == k
         fx, fy = xs[sel], ys[sel]
         cx, cy = float(fx.mean()), float(fy.mean())
-        i = int(np.argmin((fx - cx) ** 2 + (fy - cy) ** 2))
+        ok = valid[sel]
+        if not ok.any():
+            continue
+        i = int(np.argmin(np.where(ok, (fx - cx) ** 2 + (fy - cy) ** 2, np.inf)))
         d = float(np.min(np.hypot(fx - pose[0], fy - pose[1])))
         out.append(Frontier(sel.sum() * m.resolution_m, d, (float(fx[i]), float(fy[i])), (cx, cy)))
     return out
@@ -84,9 +100,11 @@ class FrontierPolicy:
     def __init__(self, options: FrontierOptions | None = None) -> None:
         self.o = options or FrontierOptions()
         self.blacklist: list[tuple[float, float]] = []
+        self.revealed = 0.0
 
     def reset(self) -> None:
         self.blacklist = []
+        self.revealed = 0.0  # entropy reduction of the episode so far [nat m^2]
 
     def _blacklisted(self, xy: tuple[float, float]) -> bool:
         r = self.o.blacklist_radius_m
@@ -107,7 +125,10 @@ class FrontierPolicy:
         return (*best.goal_xy, _yaw_towards(episode.obs.pose, best.goal_xy))
 
     def feedback(self, goal: Goal, info: dict) -> None:
-        if info["nav"] != "succeeded" or info["outcome"] in ("not_moving", "target_unknown"):
+        gain = info["entropy_reduction"] - self.revealed
+        self.revealed = info["entropy_reduction"]
+        failed = info["nav"] != "succeeded" or info["outcome"] != "moved"
+        if (failed and info["outcome"] != "completed") or gain < self.o.min_gain_nat_m2:
             self.blacklist.append(goal[:2])
 
 

@@ -63,3 +63,65 @@ def render_episode(
         draw.text((4, 4), title, fill=(0, 0, 0))
     Path(path).parent.mkdir(parents=True, exist_ok=True)
     img.save(path)
+
+
+def training_curves(run_dir: Path, out: Path, window: int = 100) -> dict[str, list[float]]:
+    """Return, rho and loss of a run folder's episodes.jsonl against decisions (thesis figures
+    4.13-4.14), with a moving mean over `window` episodes. Returns the binned means per
+    `window` episodes: {"episodes", "return", "rho", "loss"}."""
+    import json
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    lines = (Path(run_dir) / "episodes.jsonl").read_text().splitlines()
+    eps = [json.loads(x) for x in lines if x.strip()]
+    if not eps:
+        raise ValueError(f"{run_dir}: no episodes yet")
+    x = np.array([e["decisions"] for e in eps], float)
+    series = {
+        "return": np.array([e["return"] for e in eps], float),
+        "rho": np.array([e["rho"] if e["rho"] is not None else np.nan for e in eps], float),
+        "loss": np.array([e["loss"] if e["loss"] is not None else np.nan for e in eps], float),
+    }
+    fig, axes = plt.subplots(1, 3, figsize=(13, 3.5))
+    for ax, (name, y) in zip(axes, series.items(), strict=True):
+        ax.plot(x, y, ".", ms=2, alpha=0.3)
+        k = min(window, len(y))
+        kernel = np.ones(k) / k
+        finite = np.where(np.isfinite(y), y, np.nanmean(y) if np.isfinite(y).any() else 0.0)
+        ax.plot(x[k - 1 :], np.convolve(finite, kernel, mode="valid"), lw=2)
+        ax.set_xlabel("decisions")
+        ax.set_title(f"{name} (mean of {k} episodes)")
+    fig.suptitle(f"{Path(run_dir).name}: {len(eps)} episodes, {int(x[-1])} decisions")
+    fig.tight_layout()
+    Path(out).parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out, dpi=100)
+    plt.close(fig)
+    bins: dict[str, list[float]] = {"episodes": [], "return": [], "rho": [], "loss": []}
+    for start in range(0, len(eps), window):
+        bins["episodes"].append(min(start + window, len(eps)))
+        for name, y in series.items():
+            chunk = y[start : start + window]
+            bins[name].append(float(np.nanmean(chunk)) if np.isfinite(chunk).any() else None)
+    return bins
+
+
+def render_world(world_yaml: Path, out: Path, scale: int = 2) -> None:
+    """A world's ground truth with its start poses (green circles)."""
+    from explore import _core
+
+    w = _core.load_world(str(world_yaml))
+    m = w.map
+    h = m.height
+    img = Image.fromarray(np.flipud(map_gray(m.cells))).convert("RGB")
+    img = img.resize((m.width * scale, h * scale), Image.NEAREST)
+    draw = ImageDraw.Draw(img)
+    for p in w.start_poses:
+        x = (p.x - m.origin_x_m) / m.resolution_m * scale
+        y = (h - (p.y - m.origin_y_m) / m.resolution_m) * scale
+        draw.ellipse([x - 6, y - 6, x + 6, y + 6], outline=(0, 160, 0), width=2)
+    Path(out).parent.mkdir(parents=True, exist_ok=True)
+    img.save(out)

@@ -84,8 +84,12 @@ class ActionSpace:
         grid: np.ndarray,
         resolution_m: float,
         origin_xy_m: Sequence[float],
+        within_window: bool = True,
     ) -> np.ndarray:
-        """int8 [len(points)]: the class of any map-frame points [m] by the rules of eq. 3.10."""
+        """int8 [len(points)]: the class of any map-frame points [m] by the rules of eq. 3.10.
+
+        within_window=False: points outside the window are judged by the map alone (goals of
+        policies that do not use the action grid); otherwise they are padding (obstacle)."""
         a = self.cfg.actions
         thr = self.cfg.grid.occupied_threshold
         points = np.asarray(points, np.float64).reshape(-1, 2)
@@ -103,13 +107,15 @@ class ActionSpace:
             d_occ = distance_transform_edt(~occupied) * resolution_m
             status[d_occ[r, c] <= a.obstacle_clearance_m] = OBSTACLE
         if a.frontier_radius_m > 0:
-            frontier = frontier_cells(grid, thr, resolution_m, origin_xy_m, self.window)
+            window = self.window if within_window else None
+            frontier = frontier_cells(grid, thr, resolution_m, origin_xy_m, window)
             if frontier.any():
                 d_fr = distance_transform_edt(~frontier) * resolution_m
                 rescue = (status == UNKNOWN) & (d_fr[r, c] <= a.frontier_radius_m)
                 status[rescue] = VALID
         out[on] = status
-        out[~self.window.in_area(points[:, 0], points[:, 1])] = OBSTACLE
+        if within_window:
+            out[~self.window.in_area(points[:, 0], points[:, 1])] = OBSTACLE
         return out
 
     def valid_mask(

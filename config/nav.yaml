@@ -65,7 +65,7 @@ teb:                             # thesis values where the thesis gives them (se
   weight_kinematics_forward: 5.0 # differential drive only
   penalty_epsilon: 0.05          # margin inside velocity/acceleration bounds
   max_iterations: 8              # Ceres iterations per cycle
-  time_budget_s: 0.008           # solver wall time per cycle [s]
+  time_budget_s: 0.008           # solver wall time per cycle; 0 = iteration limit only [s]
   collision_check_poses: 5       # band poses checked before a command is sent
   control_lookahead_s: 0.2       # the command follows the band over this much time [s]
   xy_goal_tolerance_m: 0.2       # thesis xy_goal_tolerance [m]

@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import math
+import time
 import unittest
 
 import actionlib
@@ -44,8 +45,14 @@ class NavActionTest(unittest.TestCase):
         cls.truth = msg
 
     def run_goal(self, goal: MoveBaseGoal, timeout_s: float = 120.0) -> int:
+        """Send goal and wait for its result: timeout_s of sim time, and at least as long in
+        wall time (an idle graph in lockstep runs sim time far faster than this process may
+        read an instant result)."""
         self.client.send_goal(goal)
-        self.assertTrue(self.client.wait_for_result(rospy.Duration(timeout_s)), "no result")
+        t0, wall0 = rospy.Time.now(), time.monotonic()
+        while not self.client.wait_for_result(rospy.Duration(0.5)):
+            late_sim = (rospy.Time.now() - t0).to_sec() > timeout_s
+            self.assertFalse(late_sim and time.monotonic() - wall0 > timeout_s, "no result")
         return self.client.get_state()
 
     def fresh_truth(self) -> Odometry:

@@ -27,6 +27,10 @@ ExploreEnvOptions WithRobot(ExploreEnvOptions o) {
   nav::ApplyFootprint(o.sim.robot.footprint, &o.nav);
   const sim::LidarOptions& lidar = o.sim.robot.lidar;
   o.slam.sensor_pose = {lidar.mount_x_m, lidar.mount_y_m, lidar.mount_yaw_rad};
+  // Deterministic whatever the machine's load: the planners stop on their iteration limits,
+  // not on wall-clock budgets.
+  o.nav.teb.time_budget_s = 0.0;
+  o.nav.astar.time_budget_s = 0.0;
   return o;
 }
 

@@ -9,7 +9,7 @@
 //  - a goal ends as move_base's does (reached, or aborted: no_path, collision, stuck,
 //    timed_out), or after goal_timeout_s (the decision node cancels it); then, as the decision
 //    node waits for /map, the robot stands until a newer map or map_wait_s.
-// Deterministic for a seed (no threads, no wall clock except the planners' time budgets).
+// Deterministic for a seed: no threads, and no wall-clock budgets (see WithRobot).
 
 #include <Eigen/Core>
 #include <cstdint>
@@ -104,7 +104,8 @@ class ExploreEnv {
   EnvStats stats_;
 };
 
-/// Options with the footprint and lidar mount of the robot applied (what the nodes do).
+/// Options with the footprint and lidar mount of the robot applied (what the nodes do) and the
+/// planners' wall-clock budgets off (their iteration limits bound them), for determinism.
 ExploreEnvOptions WithRobot(ExploreEnvOptions options);
 
 }  // namespace explore::env

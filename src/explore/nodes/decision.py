@@ -79,6 +79,19 @@ def _yaw(q) -> float:
     return math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
 
 
+def _done_states() -> set[int]:
+    from actionlib_msgs.msg import GoalStatus
+
+    return {
+        GoalStatus.SUCCEEDED,
+        GoalStatus.ABORTED,
+        GoalStatus.REJECTED,
+        GoalStatus.PREEMPTED,
+        GoalStatus.RECALLED,
+        GoalStatus.LOST,
+    }
+
+
 def _status_name(state: int) -> str:
     from actionlib_msgs.msg import GoalStatus
 
@@ -245,6 +258,11 @@ class RosBackend:
         finished = self.client.wait_for_result(rospy.Duration(self.p["goal_timeout_s"]))
         if rospy.is_shutdown():
             raise Interrupted()
+        if not finished:
+            # In lockstep an idle graph runs sim time far ahead of this process: a result
+            # that came in time may not have been read yet.
+            time.sleep(0.2)
+            finished = self.client.get_state() in _done_states()
         if not finished:
             self.client.cancel_goal()
             self.client.wait_for_result(rospy.Duration(2.0))

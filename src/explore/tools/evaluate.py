@@ -2,10 +2,11 @@
 
     evaluate --worlds simple complex --policy frontier --episodes 20 --seed 0 \\
              [--backend core|ros] [--checkpoint FILE] --json out.json --markdown out.md \\
-             [--plots DIR] [--renders DIR]
+             [--plots DIR] [--start_mode random]
 
 Each policy runs from N seeded random start poses per world (the simulator's random start, seed
-S * 1000 + episode) with the same budget for every policy: --step_limit decisions and
+S * 1000 + episode; --start_mode '' uses the world's own start, as DungeonMaps define one)
+with the same budget for every policy: --step_limit decisions and
 --path_limit_m metres driven. An episode ends when rho exceeds the world's completion ratio
 (agent.yaml, else the world's; --until 1.0 explores until the policy stops), when the policy
 has nothing left to do (no frontier, no valid target), or at a budget. Failed decisions do not
@@ -157,17 +158,17 @@ def summarize(episodes: list[dict[str, Any]]) -> dict[str, Any]:
     }
 
 
-def core_backends(world: str, n: int, seed: int):
+def core_backends(world: str, n: int, seed: int, start_mode: str = "random"):
     from explore.env import CoreBackend
 
     for i in range(n):
-        yield CoreBackend(world, start_mode="random", seed=seed * 1000 + i)
+        yield CoreBackend(world, start_mode=start_mode, seed=seed * 1000 + i)
 
 
 def evaluate_world(args, world: str, cfg, policy, progress) -> list[dict[str, Any]]:
     out = []
     if args.backend == "core":
-        for backend in core_backends(world, args.episodes, args.seed):
+        for backend in core_backends(world, args.episodes, args.seed, args.start_mode):
             episode = Episode(cfg, backend)
             out.append(run_episode(episode, policy, args.step_limit, args.path_limit_m))
             if args.plots and len(out) == 1:
@@ -191,7 +192,7 @@ def evaluate_world_ros(args, world: str, cfg, policy, progress) -> list[dict[str
         params |= {
             "world": str(config.resolve_world(world)),
             "seed": args.seed * 1000,
-            "start_mode": "random",
+            "start_mode": args.start_mode,
             "mode": "eval",
         }
         backend = RosBackend(params)
@@ -328,6 +329,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--agent_config", type=Path, default=config.CONFIG_DIR / "agent.yaml")
     p.add_argument("--step_limit", type=int, default=60, help="decisions per episode")
     p.add_argument("--path_limit_m", type=float, default=300.0, help="metres per episode")
+    p.add_argument(
+        "--start_mode", default="random", help="random (seeded) | '' the world's own start | list"
+    )
     p.add_argument("--until", type=float, help="rho that ends an episode (default: the world's)")
     p.add_argument("--json", type=Path)
     p.add_argument("--markdown", type=Path)

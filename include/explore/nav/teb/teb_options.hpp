@@ -40,7 +40,7 @@ struct TebOptions {
   double penalty_epsilon = 0.05;      ///< safety margin inside each bound (teb's penalty_epsilon)
   // Solver.
   int max_iterations = 8;             ///< Ceres iterations per control cycle [1, inf)
-  double time_budget_s = 0.008;       ///< wall time per control cycle for the solver (0, inf)
+  double time_budget_s = 0.008;       ///< solver wall time per cycle, 0 = iterations only [0, inf)
   int collision_check_poses = 5;      ///< band poses checked for collision before a command
   double control_lookahead_s = 0.2;   ///< the command follows the band over at least this time
   // Goal.

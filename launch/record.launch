@@ -6,8 +6,8 @@
   <arg name="prefix" doc="path and name stem of the bags, e.g. runs/simple/train"/>
   <arg name="split_mb" default="1024"/>
   <arg name="extra_topics" default="" doc="more topics, space-separated"/>
-  <node pkg="rosbag" type="record" name="record" output="log"
-        args="-o $(arg prefix) --split --size=$(arg split_mb) --lz4
+  <node pkg="explore" type="record_bag" name="record" output="log"
+        args="$(arg prefix) --split --size=$(arg split_mb) --lz4
               /map /scan /odom /tf /tf_static /bumper /cmd_vel /clock /ground_truth
               /explore_sim/odometer /explore_slam/pose /explore_nav/global_plan
               /explore_nav/local_plan /explore_decision/goal /explore_decision/episode

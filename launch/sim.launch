@@ -7,6 +7,8 @@
   <arg name="seed" default="0"/>
   <arg name="start_mode" default="" doc="'' world default | fixed | list | random"/>
   <arg name="rviz" default="false"/>
+  <arg name="record" default="false" doc="bag of the topics of launch/record.launch"/>
+  <arg name="bag_prefix" default="$(env HOME)/.ros/explore/sim" doc="bags: PREFIX_YYYY-MM-DD-HH-MM-SS.bag"/>
   <arg name="sim_yaml" default="$(find explore)/config/sim.yaml"/>
 
   <param name="/use_sim_time" value="true"/>
@@ -25,4 +27,7 @@
   <node if="$(arg rviz)" pkg="rviz" type="rviz" name="rviz"
         args="-d $(find explore)/config/explore.rviz -f $(arg fixed_frame)"/>
   <!-- Drive it from a second terminal: ws/devel/env.sh rosrun explore teleop -->
+  <include if="$(arg record)" file="$(find explore)/launch/record.launch">
+    <arg name="prefix" value="$(arg bag_prefix)"/>
+  </include>
 </launch>

@@ -9,6 +9,8 @@
   <arg name="real_time_factor" default="0.0"/>
   <arg name="seed" default="0"/>
   <arg name="rviz" default="false"/>
+  <arg name="record" default="false" doc="bag of the topics of launch/record.launch"/>
+  <arg name="bag_prefix" default="$(env HOME)/.ros/explore/sim_nav" doc="bags: PREFIX_YYYY-MM-DD-HH-MM-SS.bag"/>
   <arg name="slam" value="$(eval map == 'slam')"/>
   <param name="/use_sim_time" value="true"/>
   <include file="$(find explore)/launch/robot.launch"/>
@@ -28,4 +30,7 @@
   </include>
   <node if="$(arg rviz)" pkg="rviz" type="rviz" name="rviz"
         args="-d $(find explore)/config/explore.rviz -f map"/>
+  <include if="$(arg record)" file="$(find explore)/launch/record.launch">
+    <arg name="prefix" value="$(arg bag_prefix)"/>
+  </include>
 </launch>

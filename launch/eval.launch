@@ -1,10 +1,12 @@
 <launch>
   <!-- Evaluation through the ROS graph: train.launch in eval mode (greedy, no learning, no
-       checkpoint writes) with a trained checkpoint, for `episodes` episodes.
+       checkpoint writes) with a trained checkpoint, or a baseline (policy:=frontier), for
+       `episodes` episodes.
          roslaunch explore eval.launch checkpoint:=runs/simple/checkpoint.pt episodes:=20 -->
   <arg name="world" default="simple"/>
   <arg name="world_yaml" default="$(find explore)/worlds/$(arg world).yaml"/>
-  <arg name="checkpoint" doc="the trained checkpoint (.pt)"/>
+  <arg name="checkpoint" default="" doc="the trained checkpoint (.pt); not used by baselines"/>
+  <arg name="policy" default="d3qn" doc="d3qn | frontier | nearest | random"/>
   <arg name="agent_config" default="$(find explore)/config/agent.yaml"/>
   <arg name="episodes" default="20"/>
   <arg name="seed" default="0"/>
@@ -14,6 +16,7 @@
   <arg name="record" default="false"/>
   <include file="$(find explore)/launch/train.launch">
     <arg name="mode" value="eval"/>
+    <arg name="policy" value="$(arg policy)"/>
     <arg name="world_yaml" value="$(arg world_yaml)"/>
     <arg name="checkpoint" value="$(arg checkpoint)"/>
     <arg name="agent_config" value="$(arg agent_config)"/>

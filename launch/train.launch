@@ -7,6 +7,7 @@
   <arg name="world" default="simple" doc="shipped world name, or use world_yaml"/>
   <arg name="world_yaml" default="$(find explore)/worlds/$(arg world).yaml"/>
   <arg name="mode" default="train" doc="train | eval (greedy, no learning: use eval.launch)"/>
+  <arg name="policy" default="d3qn" doc="d3qn | frontier | nearest | random (baselines: mode eval)"/>
   <arg name="reward" default="" doc="entropy | known_points; empty: config/agent.yaml's"/>
   <arg name="network" default="" doc="thesis_cnn | resnet; empty: config/agent.yaml's"/>
   <arg name="agent_config" default="$(find explore)/config/agent.yaml"/>
@@ -47,6 +48,7 @@
     <node pkg="explore" type="explore_decision" name="explore_decision" output="screen"
           required="true">
       <param name="mode" value="$(arg mode)"/>
+      <param name="policy" value="$(arg policy)"/>
       <param name="world" value="$(arg world_yaml)"/>
       <param name="agent_config" value="$(arg agent_config)"/>
       <param name="reward" value="$(arg reward)"/>

@@ -220,19 +220,24 @@ class Episode:
         self.history.append(self.obs.pose[:2])
         self.trajectory += nav.trajectory or [self.obs.pose[:2]]
         self.goals.append((goal[0], goal[1], target))
-        info = {
+        info = self.metrics(rho) | {
             "goal": goal,
             "target": target,
             "nav": nav.status,
             "nav_reason": nav.reason,
             "outcome": str(result.outcome),
-            "rho": rho,
+            "collision": result.outcome is Outcome.COLLISION,
+        }
+        return self.state(), result, info
+
+    def metrics(self, rho: float | None = None) -> dict[str, Any]:
+        """The episode's totals so far (thesis 4.3.2): rho, L, R, S, entropy reduction, eta."""
+        return {
+            "rho": self.rho() if rho is None else rho,
             "path_length_m": self.length_m,
             "rotation_rad": self.rotation_rad,
             "path_cost": self.path_cost,
             "entropy_reduction": self.entropy_reduction,
             "efficiency": self.entropy_reduction / self.path_cost if self.path_cost > 0 else 0.0,
-            "collision": result.outcome is Outcome.COLLISION,
             "sim_time_s": self.obs.sim_time_s - self.start_time_s,
         }
-        return self.state(), result, info

@@ -178,3 +178,17 @@ class AgentPolicy:
 
     def feedback(self, goal: Goal, info: dict) -> None:
         pass
+
+
+BASELINES = {
+    "frontier": FrontierPolicy,
+    "nearest": NearestFrontierPolicy,
+    "random": RandomValidPolicy,
+}
+
+
+def make_baseline(name: str, seed: int = 0):
+    """A baseline policy by name (frontier, nearest, random)."""
+    if name not in BASELINES:
+        raise ValueError(f"unknown baseline '{name}' ({', '.join(BASELINES)})")
+    return RandomValidPolicy(seed) if name == "random" else BASELINES[name]()

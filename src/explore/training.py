@@ -87,12 +87,21 @@ class Run:
     """A training or evaluation run of one agent on one or more backends (see run())."""
 
     def __init__(
-        self, options: RunOptions, cfg: AgentConfig, backends: Backend | Sequence[Backend]
+        self,
+        options: RunOptions,
+        cfg: AgentConfig,
+        backends: Backend | Sequence[Backend],
+        policy: Any = None,
     ) -> None:
+        """policy: a baseline of explore.policies (goal/feedback/reset) that acts instead of
+        the agent (eval and deploy only, one backend); None: the D3QN agent."""
         self.opt = options
         self.cfg = cfg
         if not isinstance(backends, (list, tuple)):
             backends = [backends]
+        if policy is not None and (options.mode == "train" or len(backends) != 1):
+            raise ValueError("a baseline policy runs in eval or deploy mode on one backend")
+        self.policy = policy
         self.slots = [_Slot(Episode(cfg, b)) for b in backends]
         self.started = 0  # episodes started by this process
         self.agent = D3QNAgent(cfg, n_actions(cfg), state_shape(cfg), seed=options.seed)
@@ -186,22 +195,40 @@ class Run:
         if action is None:
             self.started += 1
             slot.wall0, slot.losses = time.monotonic(), []
+            if self.policy is not None:
+                self.policy.reset()
             fn = slot.episode.start
+        elif isinstance(action, tuple):  # a baseline's goal (x, y, yaw)
+            fn = partial(slot.episode.step_to, action)
         else:
             fn = partial(slot.episode.step, action)
         self._pending[self._pool.submit(fn)] = (slot, action)
 
-    def _act(self, slot: _Slot) -> int:
+    def _act(self, slot: _Slot) -> int | tuple | None:
+        """The agent's action index, or a baseline's goal (None: the baseline is done)."""
+        if self.policy is not None:
+            return self.policy.goal(slot.episode)
         mask = slot.episode.valid_mask() if self.cfg.actions.mask_invalid else None
         return self.agent.act(slot.state, mask, greedy=not self.training)
 
-    def _on_done(self, slot: _Slot, action: int | None, out: Any) -> None:
+    def _decide(self, slot: _Slot) -> None:
+        action = self._act(slot)
+        if action is not None:
+            self._submit(slot, action)
+            return
+        self.last_record = self._finish_episode(slot, None, slot.episode.metrics(), False)
+        if self._can_start():
+            self._submit(slot, None)
+
+    def _on_done(self, slot: _Slot, action: int | tuple | None, out: Any) -> None:
         if action is None:  # a new episode's first state
             slot.state = out
-            self._submit(slot, self._act(slot))
+            self._decide(slot)
             return
         next_state, result, info = out
         self.decisions += 1
+        if self.policy is not None:
+            self.policy.feedback(action, info)
         if self.on_decision is not None:
             self.on_decision(self, slot.episode, slot.state, action, info)
         if self.training:
@@ -215,7 +242,7 @@ class Run:
         slot.state = next_state
         ended = result.terminated or result.truncated
         if not ended and self._can_decide():
-            self._submit(slot, self._act(slot))
+            self._decide(slot)
             return
         self.last_record = self._finish_episode(slot, result, info, stopped=not ended)
         if self.training and self.episode % self.opt.checkpoint_every == 0:
@@ -227,17 +254,23 @@ class Run:
         return save_checkpoint(self.ckpt_path, self.agent, {"episode": self.episode})
 
     def _finish_episode(
-        self, slot: _Slot, result: StepResult, info: dict[str, Any], stopped: bool
+        self, slot: _Slot, result: StepResult | None, info: dict[str, Any], stopped: bool
     ) -> dict[str, Any]:
+        """Log an ended episode. result None: the baseline policy had nothing left to do."""
         ep = slot.episode
         self.episode += 1
+        if result is None:
+            outcome, terminated, truncated = "policy_done", True, False
+        else:
+            outcome = "stopped" if stopped else str(result.outcome)
+            terminated, truncated = result.terminated, result.truncated
         record = {
             "episode": self.episode,
             "steps": ep.t,
             "decisions": self.agent.steps if self.training else self.decisions,
-            "outcome": "stopped" if stopped else str(result.outcome),
-            "terminated": result.terminated,
-            "truncated": result.truncated,
+            "outcome": outcome,
+            "terminated": terminated,
+            "truncated": truncated,
             "rho": info["rho"],
             "path_length_m": info["path_length_m"],
             "rotation_rad": info["rotation_rad"],
@@ -251,7 +284,7 @@ class Run:
             "sim_time_s": info["sim_time_s"],
             "clock_s": ep.obs.sim_time_s,  # backend clock at the end (sim time) [s]
             "unix_s": time.time(),
-            "collision": info["collision"],
+            "collision": info.get("collision", False),
             "world": ep.backend.world_name,
             "mode": self.opt.mode,
         }

@@ -33,6 +33,7 @@ from explore.training import Interrupted, Run, RunOptions
 # name: (default, meaning). Times are ROS time (sim time when use_sim_time).
 PARAMS: dict[str, tuple[Any, str]] = {
     "mode": ("train", "train | eval | deploy"),
+    "policy": ("d3qn", "d3qn (the agent) | frontier | nearest | random (baselines: eval/deploy)"),
     "world": ("", "world YAML the simulator runs (ground truth for rho); empty on a robot"),
     "agent_config": (str(AGENT_YAML), "agent.yaml to read"),
     "reward": ("", "overrides reward.kind (entropy | known_points); empty keeps agent.yaml's"),
@@ -55,10 +56,11 @@ PARAMS: dict[str, tuple[Any, str]] = {
 }
 
 
-def read_params() -> dict[str, Any]:
+def read_params(defaults: dict[str, Any] | None = None) -> dict[str, Any]:
+    """The node's private parameters; defaults overrides PARAMS' defaults (explore_frontier)."""
     import rospy
 
-    given = rospy.get_param("~", {})
+    given = (defaults or {}) | rospy.get_param("~", {})
     unknown = sorted(set(given) - set(PARAMS))
     if unknown:
         raise ValueError(
@@ -373,12 +375,13 @@ def _image(a: np.ndarray, encoding: str):
     return msg
 
 
-def main(argv: list[str] | None = None) -> int:
+def main(argv: list[str] | None = None, name: str = "explore_decision", **defaults: Any) -> int:
+    """Run the node; defaults replace parameter defaults (explore_frontier: policy frontier)."""
     import rospy
 
-    rospy.init_node("explore_decision", argv=argv)
+    rospy.init_node(name, argv=argv)
     try:
-        p = read_params()
+        p = read_params(defaults)
         if not p["run_dir"]:
             raise ValueError("~run_dir is required")
         overrides = {k: p[k] for k in ("network",) if p[k]}
@@ -397,15 +400,20 @@ def main(argv: list[str] | None = None) -> int:
             seed=p["seed"],
         )
         backend = RosBackend(p)
-        run = Run(options, cfg, backend)
+        policy = None
+        if p["policy"] != "d3qn":
+            from explore.policies import make_baseline
+
+            policy = make_baseline(p["policy"], p["seed"])
+        run = Run(options, cfg, backend, policy)
         run.on_episode = backend.publish_episode
         run.on_decision = backend.publish_decision
         run.run()
     except Interrupted:
         return 0
     except Exception as e:  # a clear one-line reason, then a non-zero exit
-        print(f"explore_decision: {type(e).__name__}: {e}", file=sys.stderr, flush=True)
-        rospy.logfatal(f"explore_decision: {e}")
+        print(f"{name}: {type(e).__name__}: {e}", file=sys.stderr, flush=True)
+        rospy.logfatal(f"{name}: {e}")
         return 1
     rospy.signal_shutdown("done")
     return 0

@@ -84,12 +84,8 @@ THESIS = {
 def make_policy(name: str, seed: int, checkpoint: Path | None, cfg):
     from explore import policies
 
-    if name == "frontier":
-        return policies.FrontierPolicy()
-    if name == "nearest":
-        return policies.NearestFrontierPolicy()
-    if name == "random":
-        return policies.RandomValidPolicy(seed)
+    if name in policies.BASELINES:
+        return policies.make_baseline(name, seed)
     if name == "d3qn":
         from explore.decision import D3QNAgent, load_checkpoint, state_shape
         from explore.exploration import n_actions

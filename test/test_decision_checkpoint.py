@@ -113,3 +113,21 @@ def test_a_failed_save_leaves_the_good_checkpoint_in_place(tmp_path, monkeypatch
     with pytest.raises(CheckpointError, match="does not read back"):
         save_checkpoint(path, agent)
     assert path.read_bytes() == good
+
+
+def test_evaluation_needs_only_the_model_config_to_match(tmp_path):
+    agent, _ = trained()
+    path = save_checkpoint(tmp_path / "c.pt", agent)
+    other = cfg()
+    other.reward.end_on_failure = False  # episode rules differ: fine for evaluation
+    other.learner.lr = 0.5
+    evaluator = D3QNAgent(other, 5, SHAPE, seed=9)
+    load_checkpoint(path, evaluator, resume=False)
+    for k, v in agent.online.state_dict().items():
+        assert torch.equal(evaluator.online.state_dict()[k], v)
+    with pytest.raises(CheckpointError, match="end_on_failure"):
+        load_checkpoint(path, D3QNAgent(other, 5, SHAPE, seed=9))  # resuming: all must match
+    moved = cfg()
+    moved.actions.spacing_m = 0.8  # the output means other goal points: refused
+    with pytest.raises(CheckpointError, match="spacing_m"):
+        load_checkpoint(path, D3QNAgent(moved, 5, SHAPE, seed=9), resume=False)

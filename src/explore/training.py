@@ -120,7 +120,7 @@ class Run:
                     "another run_dir"
                 )
         elif options.checkpoint is not None:
-            load_checkpoint(options.checkpoint, self.agent)
+            load_checkpoint(options.checkpoint, self.agent, resume=False)
         (self.run_dir / "config.json").write_text(
             json.dumps({"agent": cfg.to_dict(), "run": _plain(asdict(options))}, indent=2) + "\n"
         )

@@ -89,8 +89,16 @@ def _differences(saved: Any, current: Any, prefix: str = "") -> list[str]:
     return [] if saved == current else [f"{prefix[:-1]}: saved {saved!r}, now {current!r}"]
 
 
-def load_checkpoint(path: Path | str, agent: D3QNAgent) -> dict[str, Any]:
-    """Restore agent from path; CheckpointError (naming the file) if unreadable or mismatched."""
+# What the network's input and output mean: a checkpoint is usable only where these match.
+MODEL_CONFIG_KEYS = ("network", "grid", "state", "actions")
+
+
+def load_checkpoint(path: Path | str, agent: D3QNAgent, resume: bool = True) -> dict[str, Any]:
+    """Restore agent from path; CheckpointError (naming the file) if unreadable or mismatched.
+
+    resume=True (continuing training) requires the whole configuration to match; False
+    (evaluating, deploying) only what fixes the model's input and output (MODEL_CONFIG_KEYS),
+    so a trained agent can be scored under other rewards and episode rules."""
     path = Path(path)
     try:
         payload = torch.load(path, weights_only=True)
@@ -101,9 +109,13 @@ def load_checkpoint(path: Path | str, agent: D3QNAgent) -> dict[str, Any]:
     if meta.get("format") != FORMAT:
         raise CheckpointError(f"{path}: checkpoint format {meta.get('format')}, expected {FORMAT}")
     now = metadata(agent)
+    saved_cfg, now_cfg = meta.get("config") or {}, now["config"]
+    if not resume:
+        saved_cfg = {k: saved_cfg.get(k) for k in MODEL_CONFIG_KEYS}
+        now_cfg = {k: now_cfg.get(k) for k in MODEL_CONFIG_KEYS}
     diffs = _differences(
-        {k: meta.get(k) for k in ("network", "n_actions", "in_shape", "config")},
-        {k: now[k] for k in ("network", "n_actions", "in_shape", "config")},
+        {k: meta.get(k) for k in ("network", "n_actions", "in_shape")} | {"config": saved_cfg},
+        {k: now[k] for k in ("network", "n_actions", "in_shape")} | {"config": now_cfg},
     )
     if diffs:
         raise CheckpointError(f"{path}: checkpoint does not match this agent: " + "; ".join(diffs))

@@ -93,7 +93,7 @@ def make_policy(name: str, seed: int, checkpoint: Path | None, cfg):
         if checkpoint is None:
             raise ValueError("--policy d3qn needs --checkpoint")
         agent = D3QNAgent(cfg, n_actions(cfg), state_shape(cfg), seed=seed)
-        load_checkpoint(checkpoint, agent)
+        load_checkpoint(checkpoint, agent, resume=False)
         return policies.AgentPolicy(agent)
     raise ValueError(f"unknown policy '{name}' (frontier, nearest, random, d3qn)")
 

@@ -71,7 +71,7 @@ def find_frontiers(episode: Episode) -> list[Frontier]:
     # Goals must be valid targets (clear of obstacles, eq. 3.10) like any other policy's.
     valid = (
         episode.actions.classify_points(
-            np.stack([xs, ys], 1), m.grid, m.resolution_m, m.origin_xy_m
+            np.stack([xs, ys], 1), m.grid, m.resolution_m, m.origin_xy_m, within_window=False
         )
         == VALID
     )

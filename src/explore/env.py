@@ -72,6 +72,10 @@ class CoreBackend:
         self._seed: int | None = seed
         self._truth_area: float | None = None
 
+    def reseed(self, seed: int) -> None:
+        """Reseed the simulator (noise, random starts) at the next reset."""
+        self._seed = seed
+
     def _observe(self) -> Observation:
         return Observation(map_view(self.env.map), _pose(self.env.pose), self.env.time_s)
 
@@ -137,7 +141,7 @@ class ExploreEnv(gym.Env):
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
         if seed is not None and isinstance(self.backend, CoreBackend):
-            self.backend._seed = seed
+            self.backend.reseed(seed)
         return self.episode.start(), {"rho": self.episode.rho()}
 
     def step(self, action: int):

@@ -78,10 +78,10 @@ def test_frontiers_are_clustered_and_sized_in_metres() -> None:
     ep = Episode(small_cfg(), MapOnly(hand_map()))
     ep.start()
     fronts = sorted(find_frontiers(ep), key=lambda f: f.size_m)
-    # Walls close the map's edge except at the strips. The 0.5 m strip sits in the corner:
-    # none of its cells is clear of the walls by 0.15 m (eq. 3.10), so it offers no goal.
-    assert [round(f.size_m, 6) for f in fronts] == [1.0]
-    big = fronts[0]
+    # Walls close the map's edge except at the two strips: one cluster each. The 0.5 m one
+    # lies outside the 3.2 m state window, which bounds only the action grid.
+    assert [round(f.size_m, 6) for f in fronts] == [0.5, 1.0]
+    big = fronts[1]
     assert big.goal_xy[1] == pytest.approx(1.85)  # the free row under the unknown strip
     assert big.distance_m == pytest.approx(math.hypot(0.05, 1.85 - 0.5))  # cell x 0.45 m
 

@@ -171,6 +171,21 @@ class RosBackend:
         if time.monotonic() > deadline:
             raise RuntimeError(f"explore_decision: timed out waiting for {what}")
 
+    def load_world(self, path: Path | str) -> None:
+        """Switch the simulator to another world (its load_world service) and its ground truth."""
+        import rospy
+
+        from explore.srv import LoadWorld
+
+        path = str(config.resolve_world(path))
+        rospy.wait_for_service("/explore_sim/load_world", timeout=10.0)
+        res = rospy.ServiceProxy("/explore_sim/load_world", LoadWorld)(path=path)
+        if not res.success:
+            raise RuntimeError(f"/explore_sim/load_world {path}: {res.message}")
+        self.world = _core.load_world(path)
+        self.world_name = Path(path).stem
+        self.p["world"] = path
+
     # -- subscriptions -----------------------------------------------------------------------
 
     def _on_map(self, msg) -> None:

@@ -161,44 +161,49 @@ def core_backends(world: str, n: int, seed: int, start_mode: str = "random"):
         yield CoreBackend(world, start_mode=start_mode, seed=seed * 1000 + i)
 
 
-def evaluate_world(args, world: str, cfg, policy, progress) -> list[dict[str, Any]]:
+def evaluate_core(args, world: str, cfg, policy, progress) -> list[dict[str, Any]]:
     out = []
-    if args.backend == "core":
-        for backend in core_backends(world, args.episodes, args.seed, args.start_mode):
-            episode = Episode(cfg, backend)
-            out.append(run_episode(episode, policy, args.step_limit, args.path_limit_m))
-            if args.plots and len(out) == 1:
-                _render(episode, args.plots / f"{args.policy}_{Path(world).stem}.png", out[-1])
-            progress.update(1)
-        return out
-    return evaluate_world_ros(args, world, cfg, policy, progress)
+    for backend in core_backends(world, args.episodes, args.seed, args.start_mode):
+        episode = Episode(cfg, backend)
+        out.append(run_episode(episode, policy, args.step_limit, args.path_limit_m))
+        if args.plots and len(out) == 1:
+            _render(episode, args.plots / f"{args.policy}_{Path(world).stem}.png", out[-1])
+        progress.update(1)
+    return out
 
 
-def evaluate_world_ros(args, world: str, cfg, policy, progress) -> list[dict[str, Any]]:
+def evaluate_ros(args, worlds: list[Path], cfg, policy, progress) -> dict[str, list]:
+    """Every world through one ROS graph (simulator, SLAM, navigation in lockstep): the
+    simulator switches worlds through its load_world service, the SLAM resets per episode."""
     import rospy
 
     from explore.nodes.decision import PARAMS, RosBackend
     from explore.rosgraph import launched
 
     launch = config.PACKAGE_DIR / "launch" / "sim_nav.launch"
-    out = []
-    with launched(launch, {"world_yaml": config.resolve_world(world), "map": "slam"}):
+    raw: dict[str, list] = {}
+    with launched(launch, {"world_yaml": worlds[0], "map": "slam"}):
         rospy.init_node("evaluate", anonymous=True, disable_signals=True)
         params = {k: d for k, (d, _) in PARAMS.items()}
         params |= {
-            "world": str(config.resolve_world(world)),
+            "world": str(worlds[0]),
             "seed": args.seed * 1000,
             "start_mode": args.start_mode,
             "mode": "eval",
         }
         backend = RosBackend(params)
-        for _ in range(args.episodes):
-            out.append(
-                run_episode(Episode(cfg, backend), policy, args.step_limit, args.path_limit_m)
-            )
-            progress.update(1)
+        for w in worlds:
+            if w != worlds[0]:
+                backend.load_world(w)
+            out = raw[w.stem] = []
+            for _ in range(args.episodes):
+                episode = Episode(cfg, backend)
+                out.append(run_episode(episode, policy, args.step_limit, args.path_limit_m))
+                if args.plots and len(out) == 1:
+                    _render(episode, args.plots / f"{args.policy}_ros_{w.stem}.png", out[-1])
+                progress.update(1)
         rospy.signal_shutdown("done")
-    return out
+    return raw
 
 
 def _render(episode: Episode, path: Path, result: dict[str, Any]) -> None:
@@ -356,9 +361,11 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     raw: dict[str, list] = {}
     with tqdm(total=len(worlds) * args.episodes, disable=args.quiet, unit="episode") as bar:
-        for w in worlds:
+        if args.backend == "ros":
+            raw = evaluate_ros(args, worlds, cfg, policy, bar)
+        for w in worlds if args.backend == "core" else []:
             bar.set_description(w.stem)
-            raw[w.stem] = evaluate_world(args, str(w), cfg, policy, bar)
+            raw[w.stem] = evaluate_core(args, str(w), cfg, policy, bar)
     results = {
         "policy": args.policy,
         "backend": args.backend,

@@ -135,7 +135,9 @@ class RosBackend:
         self.tf = tf2_ros.Buffer(rospy.Duration(30.0))
         self.tf_listener = tf2_ros.TransformListener(self.tf)
         rospy.Subscriber("map", OccupancyGrid, self._on_map, queue_size=1)
-        rospy.Subscriber("odom", Odometry, self._on_odom, queue_size=50)
+        # Every message: in lockstep the graph outruns Python, and a dropped stretch of odometry
+        # would shorten L and R.
+        rospy.Subscriber("odom", Odometry, self._on_odom, queue_size=2000)
         rospy.Subscriber("bumper", Bumper, self._on_bumper, queue_size=50)
         from sensor_msgs.msg import Image
 

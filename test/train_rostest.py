@@ -32,6 +32,14 @@ def read_json(path: Path) -> dict | None:
         return None
 
 
+def checkpoint_meta(run_dir: Path) -> dict:
+    """The metadata inside checkpoint.pt: authoritative, since a kill between the two atomic
+    renames can leave the JSON sidecar one checkpoint behind."""
+    import torch
+
+    return json.loads(torch.load(run_dir / "checkpoint.pt", weights_only=True)["meta"])
+
+
 def episodes(run_dir: Path) -> list[dict]:
     lines = (run_dir / "episodes.jsonl").read_text().splitlines()
     return [json.loads(line) for line in lines if line.strip()]
@@ -65,7 +73,7 @@ class TrainResumeTest(unittest.TestCase):
                 self.assertLess(time.monotonic(), deadline, f"no checkpoint, see {log1}")
                 time.sleep(0.05)
             os.kill(node_pid("/explore_decision"), signal.SIGKILL)
-        meta = read_json(run_dir / "checkpoint.json")
+        meta = checkpoint_meta(run_dir)
         saved_steps, saved_episode = meta["steps"], meta["episode"]
         self.assertGreaterEqual(saved_steps, 20)
         self.assertLess(saved_steps, STEPS, "the run finished before it could be killed")
@@ -83,7 +91,7 @@ class TrainResumeTest(unittest.TestCase):
         first_new = eps[saved_episode]
         self.assertEqual(first_new["decisions"], saved_steps + first_new["steps"])
         self.assertEqual(eps[-1]["decisions"], STEPS)
-        self.assertEqual(read_json(run_dir / "checkpoint.json")["steps"], STEPS)
+        self.assertEqual(checkpoint_meta(run_dir)["steps"], STEPS)
 
         # A corrupt checkpoint: the node refuses it by name and does not overwrite it.
         bad_dir = run_dir.parent / "bad"

@@ -6,8 +6,6 @@
 namespace explore::env {
 namespace {
 
-double WrapAngle(double a) { return std::atan2(std::sin(a), std::cos(a)); }
-
 /// Adds the wall time of its scope to a counter, seconds.
 class ScopedTimer {
  public:
@@ -62,7 +60,7 @@ bool ExploreEnv::Step() {
   if (recording_) {
     const Pose2& odom = sim_.odom_pose();
     outcome_.length_m += std::hypot(odom.x - odom_prev_.x, odom.y - odom_prev_.y);
-    outcome_.rotation_rad += std::abs(WrapAngle(odom.yaw - odom_prev_.yaw));
+    outcome_.rotation_rad += std::abs(NormalizeAngle(odom.yaw - odom_prev_.yaw));
     odom_prev_ = odom;
   }
   if (scanned) OnScan();

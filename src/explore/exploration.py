@@ -35,7 +35,6 @@ from explore.decision import (
     completion_ratio,
     encode_state,
     exploration_rate,
-    map_entropy,
     step_limit,
     step_reward,
 )
@@ -91,6 +90,33 @@ class Backend(Protocol):
         """The world's own step limit, or None for agent.yaml's."""
 
 
+class OdometryIntegrator:
+    """L and R of eq. 3.7 from successive odometry poses: distance driven [m] and absolute
+    angle turned [rad]. A step longer than max_step_m is a reset (odometry restarted), not
+    motion."""
+
+    def __init__(self, max_step_m: float = 1.0) -> None:
+        self.max_step_m = max_step_m
+        self.length_m = self.rotation_rad = 0.0
+        self.last: tuple[float, float, float] | None = None
+
+    def add(self, x: float, y: float, yaw: float) -> None:
+        if self.last is not None:
+            step = math.hypot(x - self.last[0], y - self.last[1])
+            if step < self.max_step_m:
+                self.length_m += step
+                self.rotation_rad += abs(math.remainder(yaw - self.last[2], 2.0 * math.pi))
+        self.last = (x, y, yaw)
+
+    def clear(self) -> None:
+        """Totals back to zero; the next pose still counts from the last one."""
+        self.length_m = self.rotation_rad = 0.0
+
+    def restart(self) -> None:
+        """Forget the last pose: the next one starts a new stretch (a reset, a gap)."""
+        self.last = None
+
+
 def n_actions(cfg: AgentConfig) -> int:
     """Size of the action grid: fixed by the window, whatever the map (eq. 3.3)."""
     return ActionSpace(cfg, Window.centered(cfg, (0.0, 0.0))).n
@@ -142,8 +168,6 @@ class Episode:
         self.goals: list[tuple[float, float, str]] = []
         self.length_m = self.rotation_rad = self.path_cost = 0.0
         self.ret = 0.0
-        m = self.obs.map
-        self.entropy0 = map_entropy(m.grid, m.resolution_m, self.cfg.reward.cell_entropy)
         self.entropy_reduction = 0.0
         self.start_time_s = self.obs.sim_time_s
         return self.state()

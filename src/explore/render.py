@@ -36,12 +36,10 @@ def render_episode(
     view,  # explore.exploration.MapView
     trajectory: Sequence[Sequence[float]],
     goals: Sequence[tuple[float, float, str]],
-    occupied_threshold: int = 50,
     title: str = "",
     scale: int = 4,
 ) -> None:
     """The final map with the robot's trajectory and its goals, scaled up `scale` times."""
-    del occupied_threshold  # the grey levels show occupancy directly
     h, w = view.grid.shape
     rgb = np.repeat(np.flipud(map_gray(view.grid))[:, :, None], 3, axis=2)
     img = Image.fromarray(rgb).resize((w * scale, h * scale), Image.NEAREST)

@@ -4,8 +4,8 @@
     run.run()          # until `steps` decisions (train) or `episodes` episodes (eval, deploy)
 
 Modes: train (epsilon-greedy, store, learn), eval (greedy, no learning), deploy (greedy, no
-learning, one episode that ends when no valid target is left or the known area stops growing;
-`explore.nodes.decision` adds what a robot needs around it).
+learning, no ground truth: one episode, ended by its step limit; the map-only completion rule
+of a robot run is still to come).
 
 The run folder holds:
   config.json           the agent configuration and run options
@@ -312,7 +312,6 @@ class Run:
             ep.obs.map,
             ep.trajectory,
             ep.goals,
-            self.cfg.grid.occupied_threshold,
             title=f"episode {self.episode}",
         )
 
@@ -320,7 +319,7 @@ class Run:
         if self.writer is None:
             return
         for k, v in values.items():
-            if isinstance(v, (int, float)) and v is not None and math.isfinite(v):
+            if isinstance(v, (int, float)) and math.isfinite(v):
                 self.writer.add_scalar(f"{prefix}/{k}", v, step)
 
 

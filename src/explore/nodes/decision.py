@@ -27,7 +27,14 @@ import numpy as np
 from explore import _core, config
 from explore.decision import load_agent_config
 from explore.decision.config import AGENT_YAML
-from explore.exploration import MapView, NavResult, Observation, reachable_free_area_m2
+from explore.exploration import (
+    MapView,
+    NavResult,
+    Observation,
+    OdometryIntegrator,
+    reachable_free_area_m2,
+)
+from explore.ros_msgs import grid_of, yaw_of
 from explore.training import Interrupted, Run, RunOptions
 
 # name: (default, meaning). Times are ROS time (sim time when use_sim_time).
@@ -77,10 +84,6 @@ def read_params(defaults: dict[str, Any] | None = None) -> dict[str, Any]:
     return out
 
 
-def _yaw(q) -> float:
-    return math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
-
-
 def _done_states() -> set[int]:
     from actionlib_msgs.msg import GoalStatus
 
@@ -99,10 +102,6 @@ def _status_name(state: int) -> str:
 
     names = {getattr(GoalStatus, n): n for n in dir(GoalStatus) if n.isupper()}
     return names.get(state, str(state))
-
-
-def _wrap(a: float) -> float:
-    return (a + math.pi) % (2.0 * math.pi) - math.pi
 
 
 class RosBackend:
@@ -124,9 +123,7 @@ class RosBackend:
         self.world_name = Path(p["world"]).stem if p["world"] else "robot"
         self.lock = threading.Lock()
         self.map_msg = None
-        self.map_seq = 0
-        self.odom_prev: tuple[float, float, float] | None = None
-        self.length_m = self.rotation_rad = 0.0
+        self.odometry = OdometryIntegrator()  # L and R of the goal in progress
         self.bumped = False
         self.trajectory: list[tuple[float, float]] = []
         self.start_xy = (0.0, 0.0)
@@ -193,18 +190,11 @@ class RosBackend:
     def _on_map(self, msg) -> None:
         with self.lock:
             self.map_msg = msg
-            self.map_seq += 1
 
     def _on_odom(self, msg) -> None:
         p = msg.pose.pose
-        cur = (p.position.x, p.position.y, _yaw(p.orientation))
         with self.lock:
-            if self.odom_prev is not None:
-                step = math.hypot(cur[0] - self.odom_prev[0], cur[1] - self.odom_prev[1])
-                if step < 1.0:  # a jump is a reset, not motion
-                    self.length_m += step
-                    self.rotation_rad += abs(_wrap(cur[2] - self.odom_prev[2]))
-            self.odom_prev = cur
+            self.odometry.add(p.position.x, p.position.y, yaw_of(p.orientation))
 
     def _on_bumper(self, msg) -> None:
         if msg.front or msg.rear:
@@ -245,7 +235,7 @@ class RosBackend:
         self.start_xy = (res.pose.x, res.pose.y)
         with self.lock:
             old = self.map_msg.info.map_load_time if self.map_msg is not None else None
-            self.odom_prev = None
+            self.odometry.restart()
         # A map of the new SLAM session: explore_slam stamps map_load_time with the session's
         # first scan. Reset again if none comes (a reset that raced a scan), before giving up.
         for attempt in range(3):
@@ -269,7 +259,7 @@ class RosBackend:
         target.pose.orientation = Quaternion(0.0, 0.0, math.sin(goal[2] / 2), math.cos(goal[2] / 2))
         self.goal_pub.publish(target)
         with self.lock:
-            self.length_m = self.rotation_rad = 0.0
+            self.odometry.clear()
             self.bumped = False
             self.trajectory = []
         t0 = rospy.Time.now()
@@ -301,8 +291,8 @@ class RosBackend:
             nav = NavResult(
                 status,
                 reason,
-                self.length_m,
-                self.rotation_rad,
+                self.odometry.length_m,
+                self.odometry.rotation_rad,
                 (t_end - t0).to_sec(),
                 list(self.trajectory),
             )
@@ -338,8 +328,9 @@ class RosBackend:
             time.sleep(0.005)
         pose = self._pose(msg.header.stamp, time.monotonic() + self.p["startup_timeout_s"])
         info = msg.info
-        grid = np.asarray(msg.data, np.int8).reshape(info.height, info.width)
-        view = MapView(grid, info.resolution, (info.origin.position.x, info.origin.position.y))
+        view = MapView(
+            grid_of(msg), info.resolution, (info.origin.position.x, info.origin.position.y)
+        )
         return Observation(view, pose, rospy.Time.now().to_sec())
 
     def _pose(self, not_before, deadline: float) -> tuple[float, float, float]:
@@ -353,7 +344,7 @@ class RosBackend:
                 )
                 if tf.header.stamp >= not_before:
                     t = tf.transform
-                    return (t.translation.x, t.translation.y, _yaw(t.rotation))
+                    return (t.translation.x, t.translation.y, yaw_of(t.rotation))
             except (
                 tf2_ros.LookupException,
                 tf2_ros.ExtrapolationException,

@@ -24,16 +24,11 @@ import sys
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from explore import config
 from explore.decision import load_agent_config
 from explore.decision.rewards import exploration_rate, map_information, path_cost
-from explore.exploration import reachable_free_area_m2
-
-
-def _yaw(q: Any) -> float:
-    return math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
+from explore.exploration import OdometryIntegrator, reachable_free_area_m2
+from explore.ros_msgs import grid_of, yaw_of
 
 
 def read_bag(path: Path) -> dict[str, list]:
@@ -61,8 +56,9 @@ def read_bag(path: Path) -> dict[str, list]:
     return out
 
 
-def _stamp(h: Any) -> float:
-    return h.sec + h.nanosec * 1e-9 if hasattr(h, "sec") else h.secs + h.nsecs * 1e-9
+def _stamp(t: Any) -> float:
+    """A rosbags builtin_interfaces/Time in seconds."""
+    return t.sec + t.nanosec * 1e-9
 
 
 def episodes_from(msgs: dict[str, list], cfg, world=None) -> list[dict[str, Any]]:
@@ -70,20 +66,16 @@ def episodes_from(msgs: dict[str, list], cfg, world=None) -> list[dict[str, Any]
     for _, m in msgs["/map"]:
         sessions.setdefault(_stamp(m.info.map_load_time), []).append(m)
     starts = sorted(sessions)
+    goals = [_stamp(g.header.stamp) for _, g in msgs["/explore_decision/goal"]]
+    results = [_stamp(r.header.stamp) for _, r in msgs["/move_base/result"]]
     out = []
     for k, start in enumerate(starts):
         end = starts[k + 1] if k + 1 < len(starts) else math.inf
         maps = sessions[start]
         first, last = maps[0], maps[-1]
         res = last.info.resolution
-
-        def grid(m: Any) -> np.ndarray:
-            return np.asarray(m.data, np.int8).reshape(m.info.height, m.info.width)
-
         # Motion counts while a goal runs (goal sent to its result), as the decision node counts
         # it; without goals in the bag (another goal sender), all of the session.
-        goals = [_stamp(g.header.stamp) for _, g in msgs["/explore_decision/goal"]]
-        results = [_stamp(r.header.stamp) for _, r in msgs["/move_base/result"]]
         spans = []
         for g in goals:
             done = [r for r in results if r >= g]
@@ -91,22 +83,18 @@ def episodes_from(msgs: dict[str, list], cfg, world=None) -> list[dict[str, Any]
                 spans.append((g, done[0] if done else end))
         if not goals:
             spans = [(start, end)]
-        length = rotation = 0.0
-        prev = None
+        odometry = OdometryIntegrator()
         for _, o in msgs["/odom"]:
             t = _stamp(o.header.stamp)
             if not any(a <= t <= b for a, b in spans):
-                prev = None
+                odometry.restart()
                 continue
             p = o.pose.pose
-            cur = (p.position.x, p.position.y, _yaw(p.orientation))
-            if prev is not None and math.hypot(cur[0] - prev[0], cur[1] - prev[1]) < 1.0:
-                length += math.hypot(cur[0] - prev[0], cur[1] - prev[1])
-                rotation += abs(math.remainder(cur[2] - prev[2], 2 * math.pi))
-            prev = cur
+            odometry.add(p.position.x, p.position.y, yaw_of(p.orientation))
+        length, rotation = odometry.length_m, odometry.rotation_rad
         s = path_cost(cfg, length, rotation)
         form = cfg.reward.cell_entropy
-        d_h = map_information(grid(last), res, form) - map_information(grid(first), res, form)
+        d_h = map_information(grid_of(last), res, form) - map_information(grid_of(first), res, form)
         rec = {
             "episode": k + 1,
             "session_start_s": start,
@@ -126,7 +114,7 @@ def episodes_from(msgs: dict[str, list], cfg, world=None) -> list[dict[str, Any]
             area = reachable_free_area_m2(
                 w.cells, w.resolution_m, (w.origin_x_m, w.origin_y_m), start_xy
             )
-            rec["rho"] = exploration_rate(grid(last), res, area, cfg.grid.occupied_threshold)
+            rec["rho"] = exploration_rate(grid_of(last), res, area, cfg.grid.occupied_threshold)
         out.append(rec)
     return out
 

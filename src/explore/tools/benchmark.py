@@ -550,15 +550,16 @@ def drive_random_valid(backend: Any, decisions: int, seed: int) -> tuple[float, 
     restarted as they end. Returns (simulated seconds, wall seconds, decisions)."""
     from explore.decision import load_agent_config
     from explore.exploration import Episode
+    from explore.policies import RandomValidPolicy
 
     ep = Episode(load_agent_config(), backend)
-    rng = np.random.default_rng(seed)
+    policy = RandomValidPolicy(seed)
     wall0 = time.perf_counter()
     ep.start()
     clock0 = ep.obs.sim_time_s
     for _ in range(decisions):
-        valid = np.flatnonzero(ep.valid_mask())
-        _, result, _ = ep.step(int(rng.choice(valid)) if len(valid) else 0)
+        goal = policy.goal(ep)
+        _, result, _ = ep.step(0) if goal is None else ep.step_to(goal)
         if result.terminated or result.truncated:
             ep.start()
     return ep.obs.sim_time_s - clock0, time.perf_counter() - wall0, decisions

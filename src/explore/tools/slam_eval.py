@@ -35,6 +35,7 @@ from typing import Any
 import numpy as np
 
 from explore import _core, config
+from explore.ros_msgs import yaw_of
 
 SLAM_YAML = config.SLAM_YAML
 # Readings at or beyond this are "no return" in these logs (they store 81.8-81.9 m).
@@ -225,10 +226,6 @@ def interpolate_odometry(odom_t: np.ndarray, odom: np.ndarray, t: np.ndarray) ->
     return out
 
 
-def _yaw(q: Any) -> float:
-    return math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
-
-
 def read_bag(path: Path, max_scans: int | None = None, geometry: str = "carmen") -> ScanLog:
     """/scan, /odom and /tf_static (base_link -> laser) of a ROS 1 bag, read with rosbags."""
     from rosbags.rosbag1 import Reader
@@ -266,12 +263,12 @@ def read_bag(path: Path, max_scans: int | None = None, geometry: str = "carmen")
             elif c.topic == "/odom":
                 odom_t.append(msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec)
                 p = msg.pose.pose
-                odom.append((p.position.x, p.position.y, _yaw(p.orientation)))
+                odom.append((p.position.x, p.position.y, yaw_of(p.orientation)))
             else:
                 for tf in msg.transforms:
                     if tf.child_frame_id.lstrip("/") in ("laser", "laser_link", "base_laser"):
                         tr = tf.transform
-                        sensor = (tr.translation.x, tr.translation.y, _yaw(tr.rotation))
+                        sensor = (tr.translation.x, tr.translation.y, yaw_of(tr.rotation))
     finally:
         reader.close()
     if not stamps:

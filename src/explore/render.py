@@ -8,10 +8,13 @@ class as in thesis figure 3.7: valid green, in unknown space orange, in an obsta
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 from PIL import Image, ImageDraw
+
+from explore.exploration import MapView
 
 TARGET_COLOURS = {"valid": (0, 170, 0), "unknown": (255, 140, 0), "obstacle": (220, 0, 0)}
 
@@ -31,36 +34,141 @@ def save_map_png(cells: np.ndarray, path: Path) -> None:
     Image.fromarray(np.flipud(map_gray(cells))).save(path)
 
 
+FRONTIER_COLOUR = (200, 0, 200)
+
+
+@dataclass
+class Frame:
+    """What one picture of an episode shows: the map, the path so far, the goals sent, and
+    optionally the action points (classes as in figure 3.7) with their Q-values."""
+
+    view: MapView
+    trajectory: list[tuple[float, float]]
+    goals: list[tuple[float, float, str]]
+    title: str = ""
+    frontier: np.ndarray | None = None  # bool [H, W] like view.grid
+    action_points: np.ndarray | None = None  # [n, 2] map frame [m]
+    action_classes: np.ndarray | None = None  # [n] VALID / UNKNOWN / OBSTACLE
+    action_spacing_m: float = 0.0
+    q_values: np.ndarray | None = None  # [n]
+
+
+def episode_frame(episode, title: str = "", q_values: np.ndarray | None = None) -> Frame:
+    """A Frame of an explore.exploration.Episode as it stands (its current map)."""
+    from explore.decision.state import frontier_cells
+
+    m = episode.obs.map
+    thr = episode.cfg.grid.occupied_threshold
+    return Frame(
+        view=MapView(m.grid.copy(), m.resolution_m, tuple(m.origin_xy_m)),
+        trajectory=list(episode.trajectory),
+        goals=list(episode.goals),
+        title=title,
+        frontier=frontier_cells(m.grid, thr),
+        action_points=episode.actions.points,
+        action_classes=episode.actions.classify(m.grid, m.resolution_m, m.origin_xy_m),
+        action_spacing_m=episode.actions.spacing_m,
+        q_values=q_values,
+    )
+
+
+def _padded(grid: np.ndarray, view: MapView, extent: MapView, fill: int | bool) -> np.ndarray:
+    """A grid laid out like view placed into extent's larger grid (same resolution)."""
+    out = np.full(extent.grid.shape, fill, grid.dtype)
+    c0 = int(round((view.origin_xy_m[0] - extent.origin_xy_m[0]) / view.resolution_m))
+    r0 = int(round((view.origin_xy_m[1] - extent.origin_xy_m[1]) / view.resolution_m))
+    h, w = grid.shape
+    out[r0 : r0 + h, c0 : c0 + w] = grid
+    return out
+
+
+def _viridis(t: np.ndarray) -> np.ndarray:
+    """uint8 [n, 3] colours of t in [0, 1] on matplotlib's viridis."""
+    from matplotlib import colormaps
+
+    return (colormaps["viridis"](np.clip(t, 0.0, 1.0))[:, :3] * 255).astype(np.uint8)
+
+
+def frame_image(frame: Frame, scale: int = 4, extent: MapView | None = None) -> Image.Image:
+    """A Frame drawn north up, `scale` pixels per cell, on extent's area if given (GIF frames
+    share one canvas while the SLAM grid grows)."""
+    view, frontier = frame.view, frame.frontier
+    if extent is not None:
+        if frontier is not None:
+            frontier = _padded(frontier, view, extent, False)
+        view = MapView(_padded(view.grid, view, extent, -1), view.resolution_m, extent.origin_xy_m)
+    h, w = view.grid.shape
+    rgb = np.repeat(map_gray(view.grid)[:, :, None], 3, axis=2)
+    if frontier is not None:
+        rgb[frontier] = FRONTIER_COLOUR
+    img = Image.fromarray(np.flipud(rgb)).resize((w * scale, h * scale), Image.NEAREST)
+    res, (ox, oy) = view.resolution_m, view.origin_xy_m
+
+    def px(p: Sequence[float]) -> tuple[float, float]:
+        return ((p[0] - ox) / res * scale, (h - (p[1] - oy) / res) * scale)
+
+    if frame.q_values is not None and frame.action_points is not None:
+        # Q heatmap: one translucent square per action, scaled to the frame's own range.
+        q = np.asarray(frame.q_values, np.float64)
+        lo, hi = float(q.min()), float(q.max())
+        colours = _viridis((q - lo) / (hi - lo) if hi > lo else np.zeros_like(q))
+        overlay = Image.new("RGBA", img.size, (0, 0, 0, 0))
+        od = ImageDraw.Draw(overlay)
+        half = frame.action_spacing_m / 2
+        for (x, y), c in zip(frame.action_points, colours, strict=True):
+            (x0, y1), (x1, y0) = px((x - half, y - half)), px((x + half, y + half))
+            od.rectangle([x0, y0, x1, y1], fill=(*map(int, c), 130))
+        img = Image.alpha_composite(img.convert("RGBA"), overlay).convert("RGB")
+    draw = ImageDraw.Draw(img)
+    if frame.action_points is not None and frame.action_classes is not None:
+        for (x, y), k in zip(frame.action_points, frame.action_classes, strict=True):
+            cx, cy = px((x, y))
+            colour = TARGET_COLOURS[("valid", "unknown", "obstacle")[int(k)]]
+            draw.rectangle([cx - 1, cy - 1, cx + 1, cy + 1], fill=colour)
+    if len(frame.trajectory) > 1:
+        draw.line([px(p) for p in frame.trajectory], fill=(30, 90, 255), width=2)
+    if frame.trajectory:
+        x, y = px(frame.trajectory[0])
+        draw.ellipse([x - 5, y - 5, x + 5, y + 5], outline=(0, 120, 0), width=2)
+    for gx, gy, target in frame.goals:
+        x, y = px((gx, gy))
+        draw.ellipse([x - 4, y - 4, x + 4, y + 4], fill=TARGET_COLOURS.get(target, (0, 0, 0)))
+    if frame.title:
+        draw.text((4, 4), frame.title, fill=(0, 0, 0))
+    return img
+
+
+def save_gif(frames: Sequence[Frame], path: Path, frame_ms: int = 700, scale: int = 3) -> None:
+    """An animated GIF of an episode's frames on one canvas (the union of their maps)."""
+    if not frames:
+        raise ValueError("no frames to animate")
+    res = frames[0].view.resolution_m
+    lo = np.min([f.view.origin_xy_m for f in frames], axis=0)
+    hi = np.max(
+        [np.add(f.view.origin_xy_m, np.array(f.view.grid.shape[::-1]) * res) for f in frames],
+        axis=0,
+    )
+    shape = tuple(int(round(v)) for v in ((hi - lo) / res)[::-1])
+    extent = MapView(np.empty(shape, np.int8), res, (float(lo[0]), float(lo[1])))
+    images = [frame_image(f, scale, extent) for f in frames]
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
+    # The last frame stays up longer, so the result can be read before the loop restarts.
+    durations = [frame_ms] * (len(images) - 1) + [frame_ms * 4]
+    images[0].save(path, save_all=True, append_images=images[1:], duration=durations, loop=0)
+
+
 def render_episode(
     path: Path,
-    view,  # explore.exploration.MapView
+    view: MapView,
     trajectory: Sequence[Sequence[float]],
     goals: Sequence[tuple[float, float, str]],
     title: str = "",
     scale: int = 4,
 ) -> None:
     """The final map with the robot's trajectory and its goals, scaled up `scale` times."""
-    h, w = view.grid.shape
-    rgb = np.repeat(np.flipud(map_gray(view.grid))[:, :, None], 3, axis=2)
-    img = Image.fromarray(rgb).resize((w * scale, h * scale), Image.NEAREST)
-    draw = ImageDraw.Draw(img)
-    res, (ox, oy) = view.resolution_m, view.origin_xy_m
-
-    def px(p: Sequence[float]) -> tuple[float, float]:
-        return ((p[0] - ox) / res * scale, (h - (p[1] - oy) / res) * scale)
-
-    if len(trajectory) > 1:
-        draw.line([px(p) for p in trajectory], fill=(30, 90, 255), width=2)
-    if trajectory:
-        x, y = px(trajectory[0])
-        draw.ellipse([x - 5, y - 5, x + 5, y + 5], outline=(0, 120, 0), width=2)
-    for gx, gy, target in goals:
-        x, y = px((gx, gy))
-        draw.ellipse([x - 3, y - 3, x + 3, y + 3], fill=TARGET_COLOURS.get(target, (0, 0, 0)))
-    if title:
-        draw.text((4, 4), title, fill=(0, 0, 0))
+    frame = Frame(view, [tuple(p) for p in trajectory], list(goals), title)
     Path(path).parent.mkdir(parents=True, exist_ok=True)
-    img.save(path)
+    frame_image(frame, scale).save(path)
 
 
 def training_curves(run_dir: Path, out: Path, window: int = 100) -> dict[str, list[float]]:

@@ -25,6 +25,7 @@ import json
 import math
 import sys
 import time
+from collections.abc import Callable
 from dataclasses import replace
 from pathlib import Path
 from typing import Any
@@ -98,8 +99,15 @@ def make_policy(name: str, seed: int, checkpoint: Path | None, cfg):
     raise ValueError(f"unknown policy '{name}' (frontier, nearest, random, d3qn)")
 
 
-def run_episode(episode: Episode, policy, step_limit: int, path_limit_m: float) -> dict[str, Any]:
-    """One evaluation episode; its metrics and the coverage curve [(path length, rho)]."""
+def run_episode(
+    episode: Episode,
+    policy,
+    step_limit: int,
+    path_limit_m: float,
+    on_goal: Callable[[Episode, tuple[float, float, float]], None] | None = None,
+) -> dict[str, Any]:
+    """One evaluation episode; its metrics and the coverage curve [(path length, rho)].
+    on_goal(episode, goal) runs before each goal is sent (renders take their frames there)."""
     wall0 = time.perf_counter()
     policy.reset()
     episode.start()
@@ -113,6 +121,8 @@ def run_episode(episode: Episode, policy, step_limit: int, path_limit_m: float) 
         if goal is None:
             ended = "policy_done"
             break
+        if on_goal is not None:
+            on_goal(episode, goal)
         _, result, info = episode.step_to(goal)
         policy.feedback(goal, info)
         collisions += int(info["collision"])

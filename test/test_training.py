@@ -14,6 +14,8 @@ from explore.exploration import (
     MapView,
     NavResult,
     Observation,
+    map_after,
+    odometry_between,
     reachable_free_area_m2,
 )
 from explore.training import Run, RunOptions
@@ -86,6 +88,31 @@ def test_reachable_free_area_counts_the_start_region_only() -> None:
     assert reachable_free_area_m2(grid, 0.5, (0.0, 0.0), (4.9, 0.2)) == pytest.approx(12.5)
     # On the wall itself: the nearest free cell's region.
     assert reachable_free_area_m2(grid, 0.5, (0.0, 0.0), (2.1, 0.2)) == pytest.approx(10.0)
+
+
+def test_odometry_between_counts_the_goal_span_and_skips_reset_jumps() -> None:
+    poses = [
+        (0.0, 0.0, 0.0, 0.0),
+        (1.0, 0.3, 0.4, 0.0),  # the span starts here: the step before it does not count
+        (2.0, 0.6, 0.8, math.pi / 2),
+        (3.0, 5.0, 5.0, math.pi / 2),  # a jump of > 1 m: a reset, not motion
+        (4.0, 5.0, 5.5, -math.pi / 2),  # a half turn either way is pi
+        (5.0, 9.0, 9.0, 0.0),  # after the span
+    ]
+    length, rotation = odometry_between(poses, 1.0, 4.0)
+    assert length == pytest.approx(0.5 + 0.5)
+    assert rotation == pytest.approx(math.pi / 2 + math.pi)
+    assert odometry_between(poses, 6.0, 7.0) == (0.0, 0.0)
+
+
+def test_map_after_picks_the_first_map_in_the_wait_else_the_last_before() -> None:
+    stamps = [1.0, 2.0, 3.6, 4.0]
+    assert map_after(stamps, 2.5, 1.5) == 2  # 3.6 in (2.5, 4.0]
+    assert map_after(stamps, 2.0, 1.5) == 1  # 3.6 is past the wait; the map at 2.0 is not after
+    assert map_after(stamps, 4.1, 1.5) == 3  # none came in the wait: the last before
+    assert map_after(stamps, 4.1, 1.5, now_s=5.0) is None  # still waiting
+    assert map_after(stamps, 4.1, 1.5, now_s=5.6) == 3
+    assert map_after(stamps, 0.5, 0.2) is None  # nothing before, nothing in the wait
 
 
 def test_episode_sends_valid_targets_and_truncates_at_the_step_limit() -> None:

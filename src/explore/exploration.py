@@ -20,6 +20,7 @@ free area reachable from the start (None without ground truth), eta = entropy re
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 from typing import Any, Protocol
 
@@ -115,6 +116,35 @@ class OdometryIntegrator:
     def restart(self) -> None:
         """Forget the last pose: the next one starts a new stretch (a reset, a gap)."""
         self.last = None
+
+
+def odometry_between(
+    poses: Iterable[tuple[float, float, float, float]], t0_s: float, t1_s: float
+) -> tuple[float, float]:
+    """L [m] and R [rad] over the stamped odometry poses (t [s], x, y, yaw) with
+    t0_s <= t <= t1_s, in time order. A goal's count: from its stamp to its result's stamp,
+    the same for the decision node live and for analyze_bag reading a bag."""
+    odometry = OdometryIntegrator()
+    for t, x, y, yaw in poses:
+        if t0_s <= t <= t1_s:
+            odometry.add(x, y, yaw)
+    return odometry.length_m, odometry.rotation_rad
+
+
+def map_after(
+    stamps_s: Sequence[float], after_s: float, wait_s: float, now_s: float = math.inf
+) -> int | None:
+    """Which map (index into time-ordered stamps [s]) scores a goal whose result came at
+    after_s: the first stamped in (after_s, after_s + wait_s]; once the clock now_s has passed
+    that window with none, the last one stamped at or before after_s. None while undecided (or
+    no map at all). The decision node's rule live, and analyze_bag's on a bag."""
+    for i, t in enumerate(stamps_s):
+        if after_s < t <= after_s + wait_s:
+            return i
+    if now_s < after_s + wait_s:
+        return None
+    before = [i for i, t in enumerate(stamps_s) if t <= after_s]
+    return before[-1] if before else None
 
 
 def n_actions(cfg: AgentConfig) -> int:

@@ -14,6 +14,7 @@ Private parameters: see PARAMS below and launch/train.launch; an unknown one is 
 
 from __future__ import annotations
 
+import collections
 import json
 import math
 import sys
@@ -31,11 +32,16 @@ from explore.exploration import (
     MapView,
     NavResult,
     Observation,
-    OdometryIntegrator,
+    map_after,
+    odometry_between,
     reachable_free_area_m2,
 )
 from explore.ros_msgs import grid_of, yaw_of
 from explore.training import Interrupted, Run, RunOptions
+
+# /odom messages kept for the goal in progress: 500 s at the simulator's 40 Hz, more than the
+# 120 s goal timeout at any usual driver rate.
+ODOM_LOG_LEN = 20_000
 
 # name: (default, meaning). Times are ROS time (sim time when use_sim_time).
 PARAMS: dict[str, tuple[Any, str]] = {
@@ -112,7 +118,7 @@ class RosBackend:
         import rospy
         import tf2_ros
         from geometry_msgs.msg import PoseStamped
-        from move_base_msgs.msg import MoveBaseAction
+        from move_base_msgs.msg import MoveBaseAction, MoveBaseActionResult
         from nav_msgs.msg import OccupancyGrid, Odometry
         from std_msgs.msg import String
 
@@ -122,8 +128,12 @@ class RosBackend:
         self.world = _core.load_world(str(config.resolve_world(p["world"]))) if p["world"] else None
         self.world_name = Path(p["world"]).stem if p["world"] else "robot"
         self.lock = threading.Lock()
-        self.map_msg = None
-        self.odometry = OdometryIntegrator()  # L and R of the goal in progress
+        self.maps: collections.deque = collections.deque(maxlen=8)  # the latest /map messages
+        # (stamp [s], x, y, yaw) of every /odom message, and the stamps of move_base results:
+        # a goal's L and R count the odometry between its stamp and its result's, as a bag of
+        # the run does (analyze_bag), whatever this process's lag behind the graph.
+        self.odom_log: collections.deque = collections.deque(maxlen=ODOM_LOG_LEN)
+        self.result_stamps: collections.deque = collections.deque(maxlen=100)
         self.bumped = False
         self.trajectory: list[tuple[float, float]] = []
         self.start_xy = (0.0, 0.0)
@@ -131,10 +141,11 @@ class RosBackend:
 
         self.tf = tf2_ros.Buffer(rospy.Duration(30.0))
         self.tf_listener = tf2_ros.TransformListener(self.tf)
-        rospy.Subscriber("map", OccupancyGrid, self._on_map, queue_size=1)
+        rospy.Subscriber("map", OccupancyGrid, self._on_map, queue_size=10)
         # Every message: in lockstep the graph outruns Python, and a dropped stretch of odometry
         # would shorten L and R.
         rospy.Subscriber("odom", Odometry, self._on_odom, queue_size=2000)
+        rospy.Subscriber("move_base/result", MoveBaseActionResult, self._on_result, queue_size=10)
         rospy.Subscriber("bumper", Bumper, self._on_bumper, queue_size=50)
         from sensor_msgs.msg import Image
 
@@ -189,12 +200,17 @@ class RosBackend:
 
     def _on_map(self, msg) -> None:
         with self.lock:
-            self.map_msg = msg
+            self.maps.append(msg)
 
     def _on_odom(self, msg) -> None:
         p = msg.pose.pose
+        entry = (msg.header.stamp.to_sec(), p.position.x, p.position.y, yaw_of(p.orientation))
         with self.lock:
-            self.odometry.add(p.position.x, p.position.y, yaw_of(p.orientation))
+            self.odom_log.append(entry)
+
+    def _on_result(self, msg) -> None:
+        with self.lock:
+            self.result_stamps.append(msg.header.stamp)
 
     def _on_bumper(self, msg) -> None:
         if msg.front or msg.rear:
@@ -227,15 +243,14 @@ class RosBackend:
         from geometry_msgs.msg import Pose2D
 
         if self.sim_reset is None:  # a robot: the episode starts where it stands
-            return self._observe(after=rospy.Time(0), wait_s=None)
+            return self._observe()
         res = self.sim_reset(mode=self.p["start_mode"], pose=Pose2D(), seed=self._seed)
         self._seed = -1  # the seed applies once, at the first reset
         if not res.success:
             raise RuntimeError(f"/explore_sim/reset failed: {res.message}")
         self.start_xy = (res.pose.x, res.pose.y)
         with self.lock:
-            old = self.map_msg.info.map_load_time if self.map_msg is not None else None
-            self.odometry.restart()
+            old = self.maps[-1].info.map_load_time if self.maps else None
         # A map of the new SLAM session: explore_slam stamps map_load_time with the session's
         # first scan. Reset again if none comes (a reset that raced a scan), before giving up.
         for attempt in range(3):
@@ -259,10 +274,8 @@ class RosBackend:
         target.pose.orientation = Quaternion(0.0, 0.0, math.sin(goal[2] / 2), math.cos(goal[2] / 2))
         self.goal_pub.publish(target)
         with self.lock:
-            self.odometry.clear()
             self.bumped = False
             self.trajectory = []
-        t0 = rospy.Time.now()
         self.client.send_goal(MoveBaseGoal(target_pose=target), feedback_cb=self._on_feedback)
         finished = self.client.wait_for_result(rospy.Duration(self.p["goal_timeout_s"]))
         if rospy.is_shutdown():
@@ -284,43 +297,76 @@ class RosBackend:
             else:
                 status = "collision" if "collision" in reason else "failed"
                 reason = f"{_status_name(state)}: {reason}"
-        t_end = rospy.Time.now()
+        t_end = self._result_stamp(target.header.stamp)
+        length_m, rotation_rad = self._odometry(target.header.stamp, t_end)
         with self.lock:
             if self.bumped and status != "succeeded":
                 status = "collision"
             nav = NavResult(
                 status,
                 reason,
-                self.odometry.length_m,
-                self.odometry.rotation_rad,
-                (t_end - t0).to_sec(),
+                length_m,
+                rotation_rad,
+                (t_end - target.header.stamp).to_sec(),
                 list(self.trajectory),
             )
         return nav, self._observe(after=t_end, wait_s=self.p["map_wait_s"])
 
+    def _result_stamp(self, sent):
+        """The stamp of the first move_base result at or after `sent` (what a bag shows as
+        the goal's end); the current time if none arrives within a second."""
+        import rospy
+
+        deadline = time.monotonic() + 1.0
+        while time.monotonic() < deadline and not rospy.is_shutdown():
+            with self.lock:
+                done = [t for t in self.result_stamps if t >= sent]
+            if done:
+                return done[0]
+            time.sleep(0.005)
+        return rospy.Time.now()
+
+    def _odometry(self, t0, t1) -> tuple[float, float]:
+        """L, R between two stamps, once odometry up to t1 has been received (or a second)."""
+        deadline = time.monotonic() + 1.0
+        while time.monotonic() < deadline:
+            with self.lock:
+                if self.odom_log and self.odom_log[-1][0] >= t1.to_sec():
+                    break
+            time.sleep(0.005)
+        with self.lock:
+            poses = list(self.odom_log)
+        return odometry_between(poses, t0.to_sec(), t1.to_sec())
+
     def _observe(
         self, after=None, wait_s: float | None = None, session_after=None, timeout_s=None
     ) -> Observation:
-        """The first map stamped after `after` (or, past wait_s of ROS time, the latest one), or
-        with session_after: the first map of a newer SLAM session (map_load_time); and the pose
-        from tf at that time or later. TimeoutError after timeout_s of wall time."""
+        """With after: the map that scores a goal whose result came then (map_after, wait_s
+        of ROS time); with session_after: the first map of a newer SLAM session (map_load_time);
+        with neither: the latest map. And the pose from tf at that map's time or later.
+        TimeoutError after timeout_s of wall time."""
         import rospy
 
         limit = self.p["startup_timeout_s"] if timeout_s is None else timeout_s
         deadline = time.monotonic() + limit
-        t_wait = rospy.Time.now()
         while True:
             with self.lock:
-                msg = self.map_msg
+                maps = list(self.maps)
+            msg = None
+            if session_after is not None:
+                msg = next((m for m in maps if m.info.map_load_time > session_after), None)
+            elif after is not None:
+                i = map_after(
+                    [m.header.stamp.to_sec() for m in maps],
+                    after.to_sec(),
+                    wait_s or 0.0,
+                    rospy.Time.now().to_sec(),
+                )
+                msg = None if i is None else maps[i]
+            elif maps:
+                msg = maps[-1]
             if msg is not None:
-                if session_after is not None or after is None:
-                    fresh = session_after is None or msg.info.map_load_time > session_after
-                    if fresh:
-                        break
-                elif msg.header.stamp > after:
-                    break
-                elif wait_s is not None and (rospy.Time.now() - t_wait).to_sec() >= wait_s:
-                    break
+                break
             if rospy.is_shutdown():
                 raise Interrupted()
             if time.monotonic() > deadline:

@@ -4,15 +4,15 @@ robot with `record:=true`.
     analyze_bag BAG [--world worlds/simple.yaml] [--json out.json]
 
 Episodes are the SLAM's mapping sessions (`/map` info.map_load_time, one per reset; in a
-training bag the first session is the start-up before the first reset). Per
-episode: L and R from `/odom` while a goal runs (`/explore_decision/goal` to `/move_base/result`,
-as the decision node counts them; the whole session without goals in the bag), S = k1 L + k2 R
-(config/agent.yaml), the entropy reduction from the session's first to its last map (nat m^2),
+training bag the first session is the start-up before the first reset). Per episode: L and R
+from the `/odom` messages stamped while a goal runs (the stamp of `/explore_decision/goal` to
+that of the next `/move_base/result`, as the decision node counts them; the whole session
+without goals in the bag), S = k1 L + k2 R (config/agent.yaml), the entropy reduction from the
+session's first map to the map the node scored after its last result (the first within
+--map_wait_s, else the last before; nat m^2),
 eta = reduction / S, and with --world the exploration rate rho against the free area reachable
 from the start (`/ground_truth` at the session's start). Where the bag holds the decision node's
-`/explore_decision/episode` lines, they are printed beside for comparison. Differences come from
-what the node saw: it counts motion only while a goal runs and scores the map it read after its
-last goal, where the bag has everything up to the reset.
+`/explore_decision/episode` lines, they are printed beside for comparison.
 """
 
 from __future__ import annotations
@@ -27,7 +27,7 @@ from typing import Any
 from explore import config
 from explore.decision import load_agent_config
 from explore.decision.rewards import exploration_rate, map_information, path_cost
-from explore.exploration import OdometryIntegrator, reachable_free_area_m2
+from explore.exploration import map_after, odometry_between, reachable_free_area_m2
 from explore.ros_msgs import grid_of, yaw_of
 
 
@@ -61,20 +61,29 @@ def _stamp(t: Any) -> float:
     return t.sec + t.nanosec * 1e-9
 
 
-def episodes_from(msgs: dict[str, list], cfg, world=None) -> list[dict[str, Any]]:
+def episodes_from(
+    msgs: dict[str, list], cfg, world=None, map_wait_s: float = 1.5
+) -> list[dict[str, Any]]:
     sessions: dict[float, list] = {}
     for _, m in msgs["/map"]:
         sessions.setdefault(_stamp(m.info.map_load_time), []).append(m)
     starts = sorted(sessions)
     goals = [_stamp(g.header.stamp) for _, g in msgs["/explore_decision/goal"]]
+    poses = [
+        (
+            _stamp(o.header.stamp),
+            o.pose.pose.position.x,
+            o.pose.pose.position.y,
+            yaw_of(o.pose.pose.orientation),
+        )
+        for _, o in msgs["/odom"]
+    ]
     results = [_stamp(r.header.stamp) for _, r in msgs["/move_base/result"]]
     out = []
     for k, start in enumerate(starts):
         end = starts[k + 1] if k + 1 < len(starts) else math.inf
         maps = sessions[start]
-        first, last = maps[0], maps[-1]
-        res = last.info.resolution
-        # Motion counts while a goal runs (goal sent to its result), as the decision node counts
+        # Motion counts from a goal's stamp to its result's stamp, as the decision node counts
         # it; without goals in the bag (another goal sender), all of the session.
         spans = []
         for g in goals:
@@ -83,15 +92,18 @@ def episodes_from(msgs: dict[str, list], cfg, world=None) -> list[dict[str, Any]
                 spans.append((g, done[0] if done else end))
         if not goals:
             spans = [(start, end)]
-        odometry = OdometryIntegrator()
-        for _, o in msgs["/odom"]:
-            t = _stamp(o.header.stamp)
-            if not any(a <= t <= b for a, b in spans):
-                odometry.restart()
-                continue
-            p = o.pose.pose
-            odometry.add(p.position.x, p.position.y, yaw_of(p.orientation))
-        length, rotation = odometry.length_m, odometry.rotation_rad
+        length = rotation = 0.0
+        for a, b in spans:
+            d_l, d_r = odometry_between(poses, a, b)
+            length, rotation = length + d_l, rotation + d_r
+        # The episode's last map is the one the node scored after its last result; a session
+        # without goals (another goal sender) ends with its last map.
+        first = maps[0]
+        last = maps[-1]
+        if goals and spans:
+            i = map_after([_stamp(m.header.stamp) for m in maps], spans[-1][1], map_wait_s)
+            last = maps[i] if i is not None else first
+        res = last.info.resolution
         s = path_cost(cfg, length, rotation)
         form = cfg.reward.cell_entropy
         d_h = map_information(grid_of(last), res, form) - map_information(grid_of(first), res, form)
@@ -128,6 +140,13 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("bag", type=Path)
     p.add_argument("--world", help="world name or YAML: ground truth for rho")
     p.add_argument("--agent_config", type=Path, default=config.CONFIG_DIR / "agent.yaml")
+    p.add_argument(
+        "--map_wait_s",
+        type=float,
+        default=1.5,
+        help="the decision node's ~map_wait_s of the run: how long after a result it waits "
+        "for the map that scores the goal [s]",
+    )
     p.add_argument("--json", type=Path)
     args = p.parse_args(argv)
     try:
@@ -138,7 +157,7 @@ def main(argv: list[str] | None = None) -> int:
     except Exception as e:  # an unreadable bag or world: one clear line
         print(f"analyze_bag: {type(e).__name__}: {e}", file=sys.stderr)
         return 2
-    eps = episodes_from(msgs, load_agent_config(args.agent_config), world)
+    eps = episodes_from(msgs, load_agent_config(args.agent_config), world, args.map_wait_s)
     live = [json.loads(m.data) for _, m in msgs["/explore_decision/episode"]]
     header = (
         "| session | L [m] | R [rad] | S | entropy red. | eta | rho | live L | live S | live rho |"

@@ -121,8 +121,16 @@ PlanResult AStarPlanner::PlanCells(const Costmap& costmap, Eigen::Vector2i start
 }
 
 namespace {
+// Directions 0..7: +x, -x, +y, -y, then the diagonals (+x+y), (-x+y), (+x-y), (-x-y).
 constexpr int kDx[8] = {1, -1, 0, 0, 1, -1, 1, -1};
 constexpr int kDy[8] = {0, 0, 1, -1, 1, 1, -1, -1};
+
+// Moves out of a cell given the traversability of its 8 neighbours (bit k = direction k): a
+// diagonal needs both cells beside it (no corner cutting).
+inline unsigned LegalMoves(unsigned free) {
+  auto both = [free](int a, int b) { return free >> a & free >> b & 1u; };
+  return free & (0x0fu | both(0, 2) << 4 | both(1, 2) << 5 | both(0, 3) << 6 | both(1, 3) << 7);
+}
 }  // namespace
 
 bool AStarPlanner::Search(const Costmap& costmap, int start, int goal, PlanResult* result) {
@@ -147,28 +155,20 @@ bool AStarPlanner::Search(const Costmap& costmap, int start, int goal, PlanResul
   const int gx = goal % stride, gy = goal / stride;
   int offs[8];
   for (int k = 0; k < 8; ++k) offs[k] = kDy[k] * stride + kDx[k];
-  auto traversable = [&](int i) { return cost[i] < Costmap::kInscribed; };
   // Costs accumulate in double; the heap orders by f rounded to float, which only reorders
   // near-ties. f never decreases along the search (consistent heuristic), so a radix heap works.
-  auto push = [&](int i, int x, int y, double g, double f) {
-    heap_.push(FloatBits(static_cast<float>(f)),
-               HeapItem{FloatBits(static_cast<float>(g)), i, static_cast<uint16_t>(x),
-                        static_cast<uint16_t>(y)});
-  };
+  auto push = [&](int i, double f) { heap_.push(FloatBits(static_cast<float>(f)), i); };
 
   heap_.clear();
   gs[start] = 0.0;
   parent[start] = 8;
   state[start] = open;
-  push(start, start % stride, start / stride, 0.0, Octile(start % stride - gx, start / stride - gy));
+  push(start, Octile(start % stride - gx, start / stride - gy));
   const auto t0 = std::chrono::steady_clock::now();
   int64_t expansions = 0;
   while (!heap_.empty()) {
-    const HeapItem top = heap_.pop();
-    const int i = top.index;
-    if (state[i] == closed || top.g_bits != FloatBits(static_cast<float>(gs[i]))) {
-      continue;  // closed already, or a stale entry superseded by a cheaper one
-    }
+    const int i = heap_.pop();
+    if (state[i] == closed) continue;  // a superseded entry
     state[i] = closed;
     if (i == goal) {
       result->expansions = expansions;
@@ -187,23 +187,25 @@ bool AStarPlanner::Search(const Costmap& costmap, int start, int goal, PlanResul
         return false;
       }
     }
-    const int x = top.x, y = top.y;
+    const int y = i / stride, x = i - y * stride;
     const double gi = gs[i];
+    // Traversability of the 8 neighbours as bits, read once; a diagonal step needs both cells
+    // beside it (no corner cutting).
+    unsigned free = 0;
     for (int k = 0; k < 8; ++k) {
+      free |= static_cast<unsigned>(cost[i + offs[k]] < Costmap::kInscribed) << k;
+    }
+    const unsigned legal = LegalMoves(free);
+    for (int k = 0; k < 8; ++k) {
+      if (!(legal >> k & 1u)) continue;
       const int j = i + offs[k];
-      if (!traversable(j) || state[j] == closed) continue;
-      double step = 1.0;
-      if (k >= 4) {
-        // No corner cutting: both cells beside a diagonal step must be traversable.
-        if (!traversable(i + kDx[k]) || !traversable(i + kDy[k] * stride)) continue;
-        step = kSqrt2d;
-      }
-      const double g = gi + step * step_mult_[cost[j]];
+      if (state[j] == closed) continue;
+      const double g = gi + (k < 4 ? 1.0 : kSqrt2d) * step_mult_[cost[j]];
       if (state[j] == open && g >= gs[j]) continue;
       gs[j] = g;
       parent[j] = static_cast<uint8_t>(k);
       state[j] = open;
-      push(j, x + kDx[k], y + kDy[k], g, g + Octile(x + kDx[k] - gx, y + kDy[k] - gy));
+      push(j, g + Octile(x + kDx[k] - gx, y + kDy[k] - gy));
     }
   }
   result->expansions = expansions;
@@ -214,19 +216,26 @@ bool AStarPlanner::Search(const Costmap& costmap, int start, int goal, PlanResul
 void AStarPlanner::Extract(const Costmap& costmap, int goal, PlanResult* result) const {
   const int stride = costmap.padded_stride();
   result->cells.clear();
-  for (int i = goal;; i -= kDy[parent_[i]] * stride + kDx[parent_[i]]) {
-    result->cells.emplace_back(i % stride - 1, i / stride - 1);
-    if (parent_[i] == 8) break;
+  // Walk back by direction, tracking the cell so no index is divided per step.
+  int x = goal % stride, y = goal / stride, diagonals = 0;
+  for (int i = goal;;) {
+    result->cells.emplace_back(x - 1, y - 1);
+    const uint8_t k = parent_[i];
+    if (k == 8) break;
+    diagonals += k >= 4;
+    x -= kDx[k];
+    y -= kDy[k];
+    i -= kDy[k] * stride + kDx[k];
   }
   std::reverse(result->cells.begin(), result->cells.end());
-  result->path_m.clear();
-  result->length_m = 0.0;
-  for (size_t k = 0; k < result->cells.size(); ++k) {
-    Eigen::Vector2d p;
+  const size_t n = result->cells.size();
+  result->path_m.resize(n);
+  for (size_t k = 0; k < n; ++k) {
+    Eigen::Vector2d& p = result->path_m[k];
     costmap.CellCenter(result->cells[k].x(), result->cells[k].y(), &p.x(), &p.y());
-    if (k > 0) result->length_m += (p - result->path_m.back()).norm();
-    result->path_m.push_back(p);
   }
+  const int straights = static_cast<int>(n) - 1 - diagonals;
+  result->length_m = (straights + kSqrt2d * diagonals) * costmap.resolution_m();
   result->cost = g_[goal];
   result->status = PlanStatus::kSuccess;
 }

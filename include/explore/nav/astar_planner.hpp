@@ -60,11 +60,6 @@ class AStarPlanner {
   const AStarOptions& options() const { return options_; }
 
  private:
-  struct HeapItem {
-    uint32_t g_bits;  // float bits of g when pushed: a stale entry no longer matches
-    int32_t index;    // padded cell index
-    uint16_t x, y;    // padded cell coordinates, so no division per expansion
-  };
   /// A* from start to goal (padded indices); true when the goal was reached. On failure the
   /// whole component of the start is closed, each closed cell with its optimal cost.
   bool Search(const Costmap& costmap, int start, int goal, PlanResult* result);
@@ -81,7 +76,10 @@ class AStarPlanner {
   std::vector<double> g_;        // cost from the start, valid when open or closed
   std::vector<uint8_t> parent_;  // direction index (0..7) of the step into the cell, 8 = start
   uint16_t closed_stamp_ = 1;
-  RadixHeap<HeapItem> heap_;  // keyed by the float bits of f (monotone for positive floats)
+  // Padded cell indices keyed by the float bits of f (monotone for positive floats). No
+  // stale-entry check is needed: a superseded entry has a larger f than the cell's current
+  // one, so it pops after the cell is closed (expansions read the cell's own g).
+  RadixHeap<int32_t> heap_;
   double step_mult_[256];
 };
 

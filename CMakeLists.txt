@@ -69,6 +69,8 @@ target_link_libraries(explore_slam explore_core ${catkin_LIBRARIES})
 add_executable(explore_nav src/nodes/nav_node.cpp)
 target_link_libraries(explore_nav explore_core ${catkin_LIBRARIES})
 add_dependencies(explore_nav ${PROJECT_NAME}_generate_messages_cpp)
+add_executable(explore_safety src/nodes/safety_node.cpp)
+target_link_libraries(explore_safety explore_core ${catkin_LIBRARIES})
 
 # Python bindings: explore._core
 # One bindings file per subsystem (src/bindings/<subsystem>_bindings.cpp), joined in module.cpp.
@@ -83,7 +85,7 @@ set_target_properties(_core PROPERTIES LIBRARY_OUTPUT_DIRECTORY
 # hook); catkin_install_python would add devel relays that rosrun sees as duplicates.
 file(GLOB EXPLORE_SCRIPTS scripts/*)
 install(PROGRAMS ${EXPLORE_SCRIPTS} DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
-install(TARGETS explore_core explore_sim explore_slam explore_nav
+install(TARGETS explore_core explore_sim explore_slam explore_nav explore_safety
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
@@ -105,6 +107,6 @@ if(CATKIN_ENABLE_TESTING)
   find_package(rostest REQUIRED)
   file(GLOB EXPLORE_ROSTESTS CONFIGURE_DEPENDS test/*.test)
   foreach(T ${EXPLORE_ROSTESTS})
-    add_rostest(${T} DEPENDENCIES explore_sim explore_slam explore_nav _core)
+    add_rostest(${T} DEPENDENCIES explore_sim explore_slam explore_nav explore_safety _core)
   endforeach()
 endif()

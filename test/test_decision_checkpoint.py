@@ -12,6 +12,7 @@ from explore.decision import (
     D3QNAgent,
     load_checkpoint,
     save_checkpoint,
+    save_policy,
 )
 from explore.decision import checkpoint as ckpt
 
@@ -131,3 +132,17 @@ def test_evaluation_needs_only_the_model_config_to_match(tmp_path):
     moved.actions.spacing_m = 0.8  # the output means other goal points: refused
     with pytest.raises(CheckpointError, match="spacing_m"):
         load_checkpoint(path, D3QNAgent(moved, 5, SHAPE, seed=9), resume=False)
+
+
+def test_a_policy_checkpoint_holds_the_network_only_and_cannot_resume(tmp_path):
+    agent, _ = trained()
+    full = save_checkpoint(tmp_path / "full.pt", agent)
+    policy = save_policy(tmp_path / "policy.pt", agent)
+    assert policy.stat().st_size < full.stat().st_size / 2  # no replay, optimiser, target
+    assert json.loads(policy.with_suffix(".json").read_text())["kind"] == "policy"
+    evaluator = D3QNAgent(cfg(), 5, SHAPE, seed=9)
+    load_checkpoint(policy, evaluator, resume=False)
+    s = np.zeros(SHAPE, np.uint8)
+    np.testing.assert_array_equal(evaluator.q_values(s), agent.q_values(s))
+    with pytest.raises(CheckpointError, match="cannot resume"):
+        load_checkpoint(policy, D3QNAgent(cfg(), 5, SHAPE, seed=9))

@@ -185,6 +185,7 @@ class Episode:
     def start(self) -> np.ndarray:
         """Reset the backend and return the first state."""
         self.obs = self.backend.reset()
+        self.start_pose = self.obs.pose
         self.window = Window.centered(self.cfg, self.obs.pose[:2])
         self.actions = ActionSpace(self.cfg, self.window)
         self.truth_area_m2 = self.backend.truth_free_area_m2()

@@ -4,8 +4,8 @@
     run.run()          # until `steps` decisions (train) or `episodes` episodes (eval, deploy)
 
 Modes: train (epsilon-greedy, store, learn), eval (greedy, no learning), deploy (greedy, no
-learning, no ground truth: one episode, ended by its step limit; the map-only completion rule
-of a robot run is still to come).
+learning, no ground truth: done by the map alone, explore.deploy.MapCompletion; the map is
+saved in map_server format after every decision; optionally back to the start pose at the end).
 
 The run folder holds:
   config.json           the agent configuration and run options
@@ -14,6 +14,8 @@ The run folder holds:
   checkpoint.pt/.json   every `checkpoint_every` episodes and at shutdown
   tb/                   TensorBoard scalars (episode/*, learn/*), x axis = decisions
   episodes/NNNNNN.png   the final map with trajectory and goals every `render_every` episodes
+  map.pgm/.yaml/.png    deploy: the map so far (map_server format), rewritten every decision
+  map_final.png         deploy: the final map with trajectory and goals
 
 Resume (`resume=True`) loads run_dir/checkpoint.pt (everything the agent needs to continue:
 networks, optimiser, replay, counters, RNG states), drops episode lines written after it (a
@@ -44,7 +46,9 @@ from explore.decision import (
     save_checkpoint,
     state_shape,
 )
+from explore.deploy import CompletionOptions, MapCompletion
 from explore.exploration import Backend, Episode, n_actions
+from explore.map_io import save_map
 
 MODES = ("train", "eval", "deploy")
 
@@ -66,6 +70,8 @@ class RunOptions:
     seed: int = 0
     tensorboard: bool = True
     progress: bool = True  # one line per episode on the console
+    return_to_start: bool = False  # deploy: drive back to the episode's start pose when done
+    completion: CompletionOptions = field(default_factory=CompletionOptions)  # deploy
 
     def __post_init__(self) -> None:
         if self.mode not in MODES:
@@ -121,6 +127,10 @@ class Run:
                 )
         elif options.checkpoint is not None:
             load_checkpoint(options.checkpoint, self.agent, resume=False)
+        if options.mode != "train" and self.log_path.exists():
+            # A restarted eval or deploy process (a respawned node) numbers on.
+            self.episode = sum(1 for line in self.log_path.read_text().splitlines() if line.strip())
+        self.completion = MapCompletion(options.completion) if options.mode == "deploy" else None
         (self.run_dir / "config.json").write_text(
             json.dumps({"agent": cfg.to_dict(), "run": _plain(asdict(options))}, indent=2) + "\n"
         )
@@ -172,10 +182,13 @@ class Run:
                     for future in done:
                         self._on_done(*self._pending.pop(future), future.result())
         except Interrupted:
-            print("interrupted: saving the checkpoint")
+            print("interrupted: saving the checkpoint" if self.training else "interrupted")
         finally:
             if self.training:
                 self.save()
+            if self.completion is not None:
+                for slot in self.slots:
+                    self.save_map(slot.episode)
             if self.writer is not None:
                 self.writer.close()
         return self.last_record
@@ -223,6 +236,15 @@ class Run:
     def _on_done(self, slot: _Slot, action: int | tuple | None, out: Any) -> None:
         if action is None:  # a new episode's first state
             slot.state = out
+            if self.completion is not None:
+                self.completion.reset()
+                self.save_map(slot.episode)
+                done = self.completion.update(slot.episode)
+                if done is not None:
+                    self.last_record = self._finish_episode(
+                        slot, None, slot.episode.metrics(), False, outcome=done
+                    )
+                    return
             self._decide(slot)
             return
         next_state, result, info = out
@@ -241,10 +263,16 @@ class Run:
                 self._scalars("learn", stats, self.agent.steps)
         slot.state = next_state
         ended = result.terminated or result.truncated
-        if not ended and self._can_decide():
+        done = None
+        if self.completion is not None:
+            self.save_map(slot.episode)
+            done = None if ended else self.completion.update(slot.episode, info)
+        if not ended and done is None and self._can_decide():
             self._decide(slot)
             return
-        self.last_record = self._finish_episode(slot, result, info, stopped=not ended)
+        self.last_record = self._finish_episode(
+            slot, result, info, stopped=not ended and done is None, outcome=done
+        )
         if self.training and self.episode % self.opt.checkpoint_every == 0:
             self.save()
         if self._can_start():
@@ -253,17 +281,36 @@ class Run:
     def save(self) -> Path:
         return save_checkpoint(self.ckpt_path, self.agent, {"episode": self.episode})
 
+    def save_map(self, ep: Episode) -> None:
+        """Deploy: the episode's map so far as run_dir/map.pgm, .yaml and .png."""
+        if ep.obs is not None:
+            save_map(ep.obs.map, self.run_dir / "map")
+
     def _finish_episode(
-        self, slot: _Slot, result: StepResult | None, info: dict[str, Any], stopped: bool
+        self,
+        slot: _Slot,
+        result: StepResult | None,
+        info: dict[str, Any],
+        stopped: bool,
+        outcome: str | None = None,
     ) -> dict[str, Any]:
-        """Log an ended episode. result None: the baseline policy had nothing left to do."""
+        """Log an ended episode. result None: the baseline policy had nothing left to do.
+        outcome: why a deployed episode is done (explore.deploy), if it is."""
         ep = slot.episode
         self.episode += 1
-        if result is None:
+        if outcome is not None:
+            terminated, truncated = True, False
+        elif result is None:
             outcome, terminated, truncated = "policy_done", True, False
         else:
             outcome = "stopped" if stopped else str(result.outcome)
             terminated, truncated = result.terminated, result.truncated
+        returned = None
+        if self.opt.mode == "deploy":
+            self.render(ep, self.run_dir / "map_final.png")
+            if self.opt.return_to_start and not stopped:
+                nav, _ = ep.backend.navigate(ep.start_pose)
+                returned = nav.status
         record = {
             "episode": self.episode,
             "steps": ep.t,
@@ -288,6 +335,8 @@ class Run:
             "world": ep.backend.world_name,
             "mode": self.opt.mode,
         }
+        if returned is not None:
+            record["returned_to_start"] = returned
         with open(self.log_path, "a") as f:
             f.write(json.dumps(record) + "\n")
         scalars = ("return", "rho", "path_cost", "efficiency", "steps", "epsilon")

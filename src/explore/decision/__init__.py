@@ -29,7 +29,12 @@ poses (x, y, yaw) in the map frame in metres and radians.
 
 from explore.decision.actions import OBSTACLE, TARGET_NAMES, UNKNOWN, VALID, ActionSpace
 from explore.decision.agent import D3QNAgent, double_dqn_target, linear_schedule
-from explore.decision.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
+from explore.decision.checkpoint import (
+    CheckpointError,
+    load_checkpoint,
+    save_checkpoint,
+    save_policy,
+)
 from explore.decision.config import (
     AgentConfig,
     completion_ratio,
@@ -72,6 +77,7 @@ __all__ = [
     "map_entropy",
     "path_cost",
     "save_checkpoint",
+    "save_policy",
     "state_shape",
     "step_limit",
     "step_reward",

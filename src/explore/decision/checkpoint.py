@@ -2,6 +2,8 @@
 
     save_checkpoint(path, agent, extra)  -> path (e.g. run/checkpoint.pt, and run/checkpoint.json)
     load_checkpoint(path, agent)         -> the metadata; the agent continues exactly
+    save_policy(path, agent, extra)      -> path: the online network only (kind "policy"), for
+                                            evaluating and deploying; it cannot resume training
 
 Writing is atomic and checked: the file goes to a temporary name in the same folder, is
 flushed to disk, read back with weights_only=True, and only then renamed over the old one, so
@@ -80,6 +82,19 @@ def save_checkpoint(
     return path
 
 
+def save_policy(path: Path | str, agent: D3QNAgent, extra: dict[str, Any] | None = None) -> Path:
+    """Like save_checkpoint with the online network's weights only (no target, optimiser,
+    replay or RNG states): a fraction of the size, loadable with resume=False."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    meta = metadata(agent) | {"kind": "policy", "saved_unix_s": time.time()} | (extra or {})
+    payload = {"meta": json.dumps(meta), "agent": {"online": agent.online.state_dict()}}
+    _write_atomic(path, lambda f: torch.save(payload, f), _check_readable)
+    text = (json.dumps(meta, indent=2) + "\n").encode()
+    _write_atomic(path.with_suffix(".json"), lambda f: f.write(text), None)
+    return path
+
+
 def _differences(saved: Any, current: Any, prefix: str = "") -> list[str]:
     if isinstance(saved, dict) and isinstance(current, dict):
         out = []
@@ -108,6 +123,9 @@ def load_checkpoint(path: Path | str, agent: D3QNAgent, resume: bool = True) -> 
         raise CheckpointError(f"{path}: not a readable checkpoint ({type(e).__name__}: {e})") from e
     if meta.get("format") != FORMAT:
         raise CheckpointError(f"{path}: checkpoint format {meta.get('format')}, expected {FORMAT}")
+    policy_only = meta.get("kind") == "policy"
+    if policy_only and resume:
+        raise CheckpointError(f"{path}: a policy checkpoint (weights only) cannot resume training")
     now = metadata(agent)
     saved_cfg, now_cfg = meta.get("config") or {}, now["config"]
     if not resume:
@@ -120,7 +138,11 @@ def load_checkpoint(path: Path | str, agent: D3QNAgent, resume: bool = True) -> 
     if diffs:
         raise CheckpointError(f"{path}: checkpoint does not match this agent: " + "; ".join(diffs))
     try:
-        agent.load_state_dict(state)
+        if policy_only:
+            agent.online.load_state_dict(state["online"])
+            agent.target.load_state_dict(state["online"])
+        else:
+            agent.load_state_dict(state)
     except Exception as e:
         raise CheckpointError(f"{path}: checkpoint state does not load ({e})") from e
     return meta

@@ -28,6 +28,7 @@ import numpy as np
 from explore import _core, config
 from explore.decision import load_agent_config
 from explore.decision.config import AGENT_YAML
+from explore.deploy import CompletionOptions
 from explore.exploration import (
     MapView,
     NavResult,
@@ -64,6 +65,13 @@ PARAMS: dict[str, tuple[Any, str]] = {
     "map_wait_s": (1.5, "after a goal, wait this long for the map to catch up [s]"),
     "startup_timeout_s": (60.0, "wall time to wait for move_base, /map and tf [s]"),
     "reset_services": (True, "reset simulator and SLAM between episodes (false on a robot)"),
+    "step_limit": (0, "decisions per episode; 0 = the world's, else agent.yaml's"),
+    "return_to_start": (False, "deploy: drive back to the start pose when done"),
+    "stay_when_done": (False, "deploy: stay up after the last episode (respawn would restart it)"),
+    "server_timeout_s": (5.0, "deploy: move_base silent this long (wall) is lost; goal failed [s]"),
+    "min_frontier_m": (0.75, "deploy: shorter frontiers do not keep exploration going [m]"),
+    "stall_decisions": (5, "deploy: done when the known area grew less than stall_gain_m2 ..."),
+    "stall_gain_m2": (0.5, "deploy: ... over this many decisions [m^2]"),
     "map_frame": ("map", "frame of /map and of the goals"),
     "base_frame": ("base_link", "the robot's frame"),
 }
@@ -117,6 +125,7 @@ class RosBackend:
         import actionlib
         import rospy
         import tf2_ros
+        from actionlib_msgs.msg import GoalStatusArray
         from geometry_msgs.msg import PoseStamped
         from move_base_msgs.msg import MoveBaseAction, MoveBaseActionResult
         from nav_msgs.msg import OccupancyGrid, Odometry
@@ -146,6 +155,9 @@ class RosBackend:
         # would shorten L and R.
         rospy.Subscriber("odom", Odometry, self._on_odom, queue_size=2000)
         rospy.Subscriber("move_base/result", MoveBaseActionResult, self._on_result, queue_size=10)
+        # move_base publishes its status at a steady rate: silence means the server died.
+        self.status_wall_s = time.monotonic()
+        rospy.Subscriber("move_base/status", GoalStatusArray, self._on_status, queue_size=1)
         rospy.Subscriber("bumper", Bumper, self._on_bumper, queue_size=50)
         from sensor_msgs.msg import Image
 
@@ -208,6 +220,9 @@ class RosBackend:
         with self.lock:
             self.odom_log.append(entry)
 
+    def _on_status(self, msg) -> None:
+        self.status_wall_s = time.monotonic()
+
     def _on_result(self, msg) -> None:
         with self.lock:
             self.result_stamps.append(msg.header.stamp)
@@ -236,6 +251,8 @@ class RosBackend:
         return self.world.completion_ratio if self.world is not None else None
 
     def step_limit(self) -> int | None:
+        if self.p["step_limit"] > 0:
+            return self.p["step_limit"]
         return self.world.step_limit if self.world is not None else None
 
     def reset(self) -> Observation:
@@ -276,8 +293,10 @@ class RosBackend:
         with self.lock:
             self.bumped = False
             self.trajectory = []
+        if self.p["mode"] == "deploy":
+            self._wait_for_server()
         self.client.send_goal(MoveBaseGoal(target_pose=target), feedback_cb=self._on_feedback)
-        finished = self.client.wait_for_result(rospy.Duration(self.p["goal_timeout_s"]))
+        finished, lost = self._wait_for_result(target.header.stamp)
         if rospy.is_shutdown():
             raise Interrupted()
         if not finished:
@@ -285,7 +304,10 @@ class RosBackend:
             # that came in time may not have been read yet.
             time.sleep(0.2)
             finished = self.client.get_state() in _done_states()
-        if not finished:
+        if lost:
+            rospy.logwarn("explore_decision: move_base went silent; the goal is given up")
+            status, reason = "failed", "move_base lost"
+        elif not finished:
             self.client.cancel_goal()
             self.client.wait_for_result(rospy.Duration(2.0))
             status, reason = "failed", "timed out"
@@ -311,6 +333,32 @@ class RosBackend:
                 list(self.trajectory),
             )
         return nav, self._observe(after=t_end, wait_s=self.p["map_wait_s"])
+
+    def _wait_for_server(self) -> None:
+        """Deploy: wait (wall time) for move_base, e.g. while a respawned navigation starts."""
+        import rospy
+
+        deadline = time.monotonic() + self.p["startup_timeout_s"]
+        while not self.client.wait_for_server(rospy.Duration(0.1)):
+            self._check_deadline(deadline, "the move_base action server")
+        self.status_wall_s = max(self.status_wall_s, time.monotonic())
+
+    def _wait_for_result(self, sent) -> tuple[bool, bool]:
+        """(finished, lost): the goal ended within goal_timeout_s of ROS time; deploy also
+        watches the server and gives up when its status stops for server_timeout_s (wall)."""
+        import rospy
+
+        timeout = rospy.Duration(self.p["goal_timeout_s"])
+        if self.p["mode"] != "deploy":
+            return self.client.wait_for_result(timeout), False
+        while not rospy.is_shutdown():
+            if self.client.wait_for_result(rospy.Duration(0.2)):
+                return True, False
+            if rospy.Time.now() - sent > timeout:
+                return False, False
+            if time.monotonic() - self.status_wall_s > self.p["server_timeout_s"]:
+                return False, True
+        return False, False
 
     def _result_stamp(self, sent):
         """The stamp of the first move_base result at or after `sent` (what a bag shows as
@@ -442,8 +490,15 @@ def main(argv: list[str] | None = None, name: str = "explore_decision", **defaul
         if p["reward"]:
             overrides["reward.kind"] = p["reward"]
         cfg = load_agent_config(p["agent_config"], **overrides)
+        completion = CompletionOptions(
+            min_frontier_m=p["min_frontier_m"],
+            stall_decisions=p["stall_decisions"],
+            stall_gain_m2=p["stall_gain_m2"],
+        )
         options = RunOptions(
             run_dir=Path(p["run_dir"]),
+            return_to_start=p["return_to_start"],
+            completion=completion,
             mode=p["mode"],
             steps=p["steps"],
             episodes=p["episodes"],
@@ -462,7 +517,14 @@ def main(argv: list[str] | None = None, name: str = "explore_decision", **defaul
         run = Run(options, cfg, backend, policy)
         run.on_episode = backend.publish_episode
         run.on_decision = backend.publish_decision
-        run.run()
+        last = run.run()
+        if p["mode"] == "deploy":
+            rospy.loginfo(
+                f"{name}: exploration done ({last['outcome'] if last else 'no episode'}); "
+                f"map in {Path(p['run_dir']) / 'map.yaml'}"
+            )
+        if p["stay_when_done"]:
+            rospy.spin()
     except Interrupted:
         return 0
     except Exception as e:  # a clear one-line reason, then a non-zero exit

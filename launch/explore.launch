@@ -23,7 +23,8 @@
   <arg name="agent_config" default="$(find explore)/config/agent.yaml"/>
   <arg name="run_dir" default="$(env HOME)/.ros/explore/deploy" doc="log, map files, bags"/>
   <arg name="return_to_start" default="false" doc="drive back to the start pose when done"/>
-  <arg name="episodes" default="1" doc="exploration runs, then the decision node exits"/>
+  <arg name="episodes" default="1" doc="exploration runs, then the decision node is done"/>
+  <arg name="step_limit" default="200" doc="decisions per run at most"/>
   <!-- Swapping our parts for others -->
   <arg name="external_slam" default="false"
        doc="true: another SLAM publishes /map and tf map -> odom (slam_toolbox, gmapping)"/>
@@ -85,6 +86,8 @@
     <param name="episodes" value="$(arg episodes)"/>
     <param name="return_to_start" value="$(arg return_to_start)"/>
     <param name="reset_services" value="false"/>
+    <param name="stay_when_done" value="$(arg respawn)"/>
+    <param name="step_limit" value="$(arg step_limit)"/>
     <param name="map_frame" value="$(arg map_frame)"/>
     <param name="base_frame" value="$(arg base_frame)"/>
   </node>

@@ -221,7 +221,9 @@ class Run:
         """The agent's action index, or a baseline's goal (None: the baseline is done)."""
         if self.policy is not None:
             return self.policy.goal(slot.episode)
-        mask = slot.episode.valid_mask() if self.cfg.actions.mask_invalid else None
+        # Deployed, a decision is never spent on a goal in a wall or beyond the map.
+        masked = self.cfg.actions.mask_invalid or self.opt.mode == "deploy"
+        mask = slot.episode.valid_mask() if masked else None
         return self.agent.act(slot.state, mask, greedy=not self.training)
 
     def _decide(self, slot: _Slot) -> None:
@@ -265,8 +267,11 @@ class Run:
         ended = result.terminated or result.truncated
         done = None
         if self.completion is not None:
+            # A robot explores on after a failed goal or a bump (the training episode's
+            # failure rules); the map says when it is done, or the step limit.
+            ended = result.truncated
             self.save_map(slot.episode)
-            done = None if ended else self.completion.update(slot.episode, info)
+            done = "step_limit" if ended else self.completion.update(slot.episode, info)
         if not ended and done is None and self._can_decide():
             self._decide(slot)
             return

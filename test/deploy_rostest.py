@@ -2,7 +2,8 @@
 """rostest of `roslaunch explore explore.launch` against the simulator as a plain robot driver
 (deploy.test): the safety layer's e-stop and odometry watchdog, killing and respawning the
 navigation, the SLAM and the decision node mid-run, exploration of `complex` to completion with
-the frontier policy and the map saved in map_server format; then a run with a checkpoint."""
+the frontier policy and the map saved in map_server format; then a run with a checkpoint (an
+untrained network: the mechanism, not the policy's quality) that drives back to its start."""
 
 from __future__ import annotations
 
@@ -164,11 +165,11 @@ class DeployTest(unittest.TestCase):
             stop(proc)
         self._checkpoint(g, tmp)
 
-    def _moving(self, g: Graph, what: str, timeout_s: float = 90) -> None:
-        wait_for(f"the robot moving ({what})", lambda: g.speed() > 0.15, timeout_s)
+    def _moving(self, g: Graph, what: str, timeout_s: float = 90, speed: float = 0.15) -> None:
+        wait_for(f"the robot moving ({what})", lambda: g.speed() > speed, timeout_s)
 
     def _safety(self, g: Graph) -> None:
-        self._moving(g, "start")
+        self._moving(g, "fast, for the e-stop", speed=0.3)
         # E-stop: at rest within the configured distance, latched until the service clears it.
         limit = rospy.get_param("/explore_safety/estop_stop_distance_m")
         p0, v0 = g.xy(), g.speed()
@@ -235,7 +236,7 @@ class DeployTest(unittest.TestCase):
         ckpt = save_policy(tmp / "policy.pt", D3QNAgent(cfg, n_actions(cfg), state_shape(cfg)))
         run_dir = tmp / "d3qn"
         n = len(g.episodes)
-        proc = start_explore(run_dir, policy="d3qn", checkpoint=ckpt)
+        proc = start_explore(run_dir, policy="d3qn", checkpoint=ckpt, return_to_start="true")
         try:
             wait_for(
                 "the end of the d3qn run",
@@ -243,8 +244,10 @@ class DeployTest(unittest.TestCase):
                 300,
             )
             last = g.episodes[-1]
-            print(f"d3qn: {summary(last)}")
+            print(f"d3qn: {summary(last)}, back at the start: {last.get('returned_to_start')}")
             self.assertTrue((run_dir / "map.yaml").exists())
+            self.assertIn("returned_to_start", last)
+            print(f"d3qn map covers rho {coverage(run_dir / 'map.yaml', g.xy()):.3f}")
         finally:
             stop(proc)
 

@@ -1,7 +1,7 @@
 # The decision module (thesis section 3.3): state, actions, rewards, learner. Read by
 # explore.decision.config.load_agent_config; a key not listed here is an error. Each value says
 # its unit and where it comes from: a thesis table/equation, or "chosen" with the reason.
-network: thesis_cnn          # thesis_cnn (tables 3.2-3.3) | resnet (residual extractor, 4.4.3)
+network: thesis_cnn          # thesis_cnn (tables 3.2-3.3) | resnet (residual extractor, 4.4.3) | qmap (fully convolutional, any map size)
 seed: 0                      # seeds network init, epsilon-greedy and replay sampling
 
 grid:

@@ -9,7 +9,7 @@
   <arg name="mode" default="train" doc="train | eval (greedy, no learning: use eval.launch)"/>
   <arg name="policy" default="d3qn" doc="d3qn | frontier | nearest | random (baselines: mode eval)"/>
   <arg name="reward" default="" doc="entropy | known_points; empty: config/agent.yaml's"/>
-  <arg name="network" default="" doc="thesis_cnn | resnet; empty: config/agent.yaml's"/>
+  <arg name="network" default="" doc="thesis_cnn | resnet | qmap; empty: config/agent.yaml's"/>
   <arg name="agent_config" default="$(find explore)/config/agent.yaml"/>
   <arg name="steps" default="10000" doc="decisions in total, then the launch exits"/>
   <arg name="episodes" default="0" doc="episodes in total, then the launch exits; 0 = no limit"/>

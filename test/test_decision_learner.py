@@ -68,6 +68,23 @@ def test_thesis_cnn_layers_follow_tables_3_2_and_3_3():
     assert fcs == [(64 * 16 * 16, 512), (512, 256), (256, 1), (256, 1024)]
 
 
+def test_qmap_runs_on_any_size_and_keeps_advantages_in_place():
+    torch.manual_seed(0)
+    net = make_network("qmap", (3, 64, 64), 1024)
+    assert sum(p.numel() for p in net.parameters()) < 100_000
+    # The same weights on a larger window: the action grid follows the input.
+    assert net(torch.zeros(1, 3, 96, 128, dtype=torch.uint8)).shape == (1, 48 * 64)
+    # Translation equivariance: a blob moved by 2 px (one action cell) moves the advantage map
+    # by one cell, where the receptive field (16 cells each way) stays off the zero padding.
+    x = torch.zeros(1, 3, 256, 256)
+    x[0, :, 120:124, 130:134] = 1.0
+    shifted = torch.roll(x, shifts=(2, -2), dims=(2, 3))
+    a, b = net.advantage_map(x)[0], net.advantage_map(shifted)[0]
+    torch.testing.assert_close(b[41:87, 41:87], a[40:86, 42:88], rtol=1e-5, atol=1e-5)
+    with pytest.raises(ValueError, match="not a grid"):
+        make_network("qmap", (3, 64, 64), 1000)
+
+
 def test_unknown_network_is_an_error_naming_the_known_ones():
     with pytest.raises(ValueError, match="thesis_cnn"):
         make_network("vgg", (3, 8, 8), 4)

@@ -10,11 +10,18 @@ V + A - mean_a A (dueling aggregation, per sample, over actions).
   IMPALA-CNN layout (Espeholt et al. 2018) that is standard for RL from images: three stages of
   conv 3x3 + max-pool 3x3/2 + two residual blocks, 32, 64 and 64 channels, no normalisation (batch
   statistics would differ between the online and the target net), then the same FC head.
+- qmap: fully convolutional (thesis 5.2 D: not tied to one map size): a stem at input
+  resolution, max-pooled to the action grid (the input side over the action side, 2 for 64 px
+  and 32 x 32 actions), dilated 3x3 convolutions (dilations 1, 2, 4, 8: a receptive field of 31
+  action cells) and a 1x1 convolution giving the advantage of every action cell in place; V from
+  the mean and max of the features over the grid. The same weights run on any input size, the
+  action grid following it. A few tens of thousands of weights instead of millions.
 Register more with @register("name").
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 
 import torch
@@ -118,3 +125,51 @@ class ResNet(nn.Module):
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         return self.head(self.features(_as_input(x)))
+
+
+@register("qmap")
+class QMap(nn.Module):
+    def __init__(
+        self,
+        in_shape: tuple[int, int, int],
+        n_actions: int,
+        channels: int = 32,
+        dilations: tuple[int, ...] = (1, 2, 4, 8),
+    ) -> None:
+        super().__init__()
+        c, h, w = in_shape
+        stride = math.isqrt(max(1, h * w // max(1, n_actions)))
+        if stride * stride * n_actions != h * w or h % stride or w % stride:
+            raise ValueError(
+                f"qmap: {n_actions} actions are not a grid over the {h} x {w} input "
+                "(input side / action side must be a whole number)"
+            )
+        self.stride = stride
+        self.stem = nn.Sequential(
+            nn.Conv2d(c, channels, 3, padding=1),
+            nn.ReLU(),
+            nn.Conv2d(channels, channels, 3, padding=1),
+            nn.ReLU(),
+        )
+        self.down = nn.MaxPool2d(stride) if stride > 1 else nn.Identity()
+        context: list[nn.Module] = []
+        for d in dilations:
+            context += [nn.Conv2d(channels, channels, 3, padding=d, dilation=d), nn.ReLU()]
+        self.context = nn.Sequential(*context)
+        self.advantage = nn.Conv2d(channels, 1, 1)
+        self.value = nn.Sequential(nn.Linear(2 * channels, 64), nn.ReLU(), nn.Linear(64, 1))
+
+    def features(self, x: torch.Tensor) -> torch.Tensor:
+        """[B, channels, H / stride, W / stride]: one feature vector per action cell."""
+        return self.context(self.down(self.stem(_as_input(x))))
+
+    def advantage_map(self, x: torch.Tensor) -> torch.Tensor:
+        """A before the dueling mean, [B, H / stride, W / stride] (row = iy, column = ix)."""
+        return self.advantage(self.features(x))[:, 0]
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        f = self.features(x)
+        # Row-major over (iy, ix): action index iy * nx + ix, as explore.decision.actions.
+        a = self.advantage(f).flatten(1)
+        v = self.value(torch.cat([f.mean(dim=(2, 3)), f.amax(dim=(2, 3))], dim=1))
+        return dueling(v, a)

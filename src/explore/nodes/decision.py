@@ -51,7 +51,7 @@ PARAMS: dict[str, tuple[Any, str]] = {
     "world": ("", "world YAML the simulator runs (ground truth for rho); empty on a robot"),
     "agent_config": (str(AGENT_YAML), "agent.yaml to read"),
     "reward": ("", "overrides reward.kind (entropy | known_points); empty keeps agent.yaml's"),
-    "network": ("", "overrides network (thesis_cnn | resnet); empty keeps agent.yaml's"),
+    "network": ("", "overrides network (thesis_cnn | resnet | qmap); empty keeps agent.yaml's"),
     "seed": (0, "agent seed (network, exploration, replay); the simulator's at the first reset"),
     "steps": (10000, "train: total decisions, then the node exits"),
     "episodes": (0, "total episodes, then the node exits; 0 = no limit (eval/deploy: 1)"),

@@ -48,7 +48,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--checkpoint", type=_path, help="eval: the trained checkpoint")
     p.add_argument("--agent_config", type=Path, default=config.CONFIG_DIR / "agent.yaml")
     p.add_argument("--reward", default="", help="entropy | known_points (default: agent.yaml)")
-    p.add_argument("--network", default="", help="thesis_cnn | resnet (default: agent.yaml)")
+    p.add_argument("--network", default="", help="thesis_cnn | resnet | qmap (default: agent.yaml)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--start_mode", default="", help="'' world default | list | random")
     p.add_argument("--envs", type=int, default=1, help="core: environments in parallel")

@@ -2,6 +2,9 @@
 #   make setup   install Debian packages, create .venv, build the catkin workspace ws/ (idempotent)
 #   make test    gtest + pytest + rostest; fails if any test fails or if none ran
 #   make train   roslaunch explore train.launch on simple (runs/train_simple; RESUME=true continues)
+#   make train-thesis-simple | train-thesis-simple-kp | train-thesis-complex | train-generalist
+#                the training recipes on the core backend, each within BUDGET seconds of wall
+#                time (default 7200; RESUME=true continues where the budget stopped it)
 #   make demo    the simulator with rviz, driven by keyboard teleop in this terminal
 #   make lint    ruff on the Python code
 SHELL := /bin/bash
@@ -28,7 +31,8 @@ ifeq ($(PY_MINOR),13)
   APT_PACKAGES += python3-torch
 endif
 
-.PHONY: setup apt venv build test lint demo train clean
+.PHONY: setup apt venv build test lint demo train clean train-thesis-simple \
+  train-thesis-simple-kp train-thesis-complex train-generalist
 
 setup: apt venv build
 
@@ -82,6 +86,25 @@ demo: build
 train: build
 	$(WS)/devel/env.sh roslaunch explore train.launch world:=$(or $(WORLD),simple) \
 	  run_dir:=$(ROOT)/runs/train_$(or $(WORLD),simple) resume:=$(or $(RESUME),false) $(TRAIN_ARGS)
+
+# Training recipes (issue 9): core backend, runs/<recipe>, a wall-time budget, resumable.
+BUDGET ?= 7200
+RECIPE = $(WS)/devel/env.sh rosrun explore train --backend core --wall_time_s $(BUDGET) \
+  $(if $(filter true,$(RESUME)),--resume) $(TRAIN_ARGS)
+# Thesis 4.3.1: the simple map with the entropy reward (eq. 3.8), the thesis's 10000 decisions.
+train-thesis-simple: build
+	$(RECIPE) --world simple --reward entropy --steps 10000 --run_dir $(ROOT)/runs/thesis_simple
+# Thesis 4.3.1, the other reward: known points (eq. 3.9).
+train-thesis-simple-kp: build
+	$(RECIPE) --world simple --reward known_points --steps 10000 --run_dir $(ROOT)/runs/thesis_simple_kp
+# Thesis 4.4.3: the complex map with the residual extractor and random starts.
+train-thesis-complex: build
+	$(RECIPE) --world complex --network resnet --start_mode random --steps 20000 \
+	  --run_dir $(ROOT)/runs/thesis_complex
+# The generalist: generated buildings (training seeds), the size-free qmap network, 2 envs.
+train-generalist: build
+	$(RECIPE) --world gen:0:10000 --network qmap --start_mode random --steps 50000 --envs 2 \
+	  --run_dir $(ROOT)/runs/generalist
 
 clean:
 	rm -rf $(WS)

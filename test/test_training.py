@@ -220,3 +220,10 @@ def test_eval_mode_does_not_learn_or_write_checkpoints(tmp_path) -> None:
     assert ev.agent.steps == 4  # the trained agent's counter, unchanged
     assert not (tmp_path / "eval" / "checkpoint.pt").exists()
     assert len((tmp_path / "eval" / "episodes.jsonl").read_text().splitlines()) == 2
+
+
+def test_a_wall_time_budget_stops_the_run_with_a_checkpoint(tmp_path) -> None:
+    run = make_run(tmp_path, steps=1000)
+    run.opt.wall_time_s = 1e-9  # already spent when the first decision is due
+    run.run()
+    assert run.agent.steps == 0 and (tmp_path / "run" / "checkpoint.pt").exists()

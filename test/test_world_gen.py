@@ -73,3 +73,22 @@ def test_generated_worlds_load_and_explore(tmp_path, capsys) -> None:
 
     rho = json.loads((tmp_path / "r.json").read_text())["per_world"]["gen_5"]["exploration_rate"]
     assert rho["mean"] > 0.3  # six frontier goals into a fresh 12 x 9 m building
+
+
+def test_a_world_set_draws_a_building_per_episode(tmp_path) -> None:
+    from explore import config
+    from explore.env import WorldSetBackend
+
+    worlds = config.resolve_worlds("gen:20:23", cache_dir=tmp_path)
+    assert not list(tmp_path.glob("*.yaml"))  # written when first used
+    assert [w.name for w in worlds] == ["gen_20.yaml", "gen_21.yaml", "gen_22.yaml"]
+    assert config.resolve_worlds(tmp_path) == list(worlds)  # the folder form
+    backend = WorldSetBackend(worlds, seed=1)
+    names = set()
+    for _ in range(5):
+        obs = backend.reset()
+        names.add(backend.world_name)
+        assert obs.map.grid.size > 0 and backend.truth_free_area_m2() > 10.0
+    assert len(names) >= 2
+    with pytest.raises(ValueError, match="gen:FIRST_SEED"):
+        config.resolve_worlds("gen:oops")

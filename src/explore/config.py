@@ -6,6 +6,7 @@ rather than silently ignored.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -135,6 +136,55 @@ def resolve_world(name_or_path: str | Path) -> Path:
     if p.suffix in (".yaml", ".yml"):
         return p
     return WORLDS_DIR / f"{p}.yaml"
+
+
+class GeneratedWorlds(Sequence):
+    """The explore.world_gen buildings of a seed range as world YAML paths, each written to
+    cache_dir the first time it is asked for (a training set of 10000 costs nothing up front)."""
+
+    def __init__(self, seeds: range, cache_dir: Path) -> None:
+        self.seeds, self.cache_dir = seeds, Path(cache_dir)
+
+    def __len__(self) -> int:
+        return len(self.seeds)
+
+    def __getitem__(self, i):  # noqa: ANN001 - int or slice, as Sequence
+        if isinstance(i, slice):
+            return [self[k] for k in range(*i.indices(len(self)))]
+        seed = self.seeds[i]
+        path = self.cache_dir / f"gen_{seed}.yaml"
+        if not path.exists():
+            from explore.world_gen import GenOptions, generate
+            from explore.world_io import write_world
+
+            o = GenOptions(seed=seed)
+            image, origin, start = generate(o)
+            write_world(self.cache_dir, path.stem, image, o.resolution_m, origin, [start])
+        return path
+
+
+def resolve_worlds(spec: str | Path, cache_dir: Path | None = None) -> Sequence[Path]:
+    """World YAMLs of a world-set spec: a name or YAML (one world), a folder (its *.yaml), or
+    'gen:A:B' (explore.world_gen buildings of seeds A..B-1, written on first use to cache_dir,
+    default ~/.cache/explore/worlds)."""
+    text = str(spec)
+    if text.startswith("gen:"):
+        try:
+            a, b = (int(v) for v in text[4:].split(":"))
+        except ValueError as e:
+            raise ValueError(f"world set '{text}': expected gen:FIRST_SEED:END_SEED") from e
+        if b <= a:
+            raise ValueError(f"world set '{text}' is empty")
+        return GeneratedWorlds(
+            range(a, b), cache_dir or Path.home() / ".cache" / "explore" / "worlds"
+        )
+    p = Path(text)
+    if p.is_dir():
+        paths = sorted(p.glob("*.yaml"))
+        if not paths:
+            raise ValueError(f"world set {p}: no *.yaml in the folder")
+        return paths
+    return [resolve_world(p)]
 
 
 def make_simulator(world: str | Path = "simple", **overrides: Any) -> _core.Simulator:

@@ -20,6 +20,7 @@ the training loop (explore.training) are the same for both backends.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -63,14 +64,16 @@ class CoreBackend:
     ) -> None:
         if start_mode not in START_MODES:
             raise ValueError(f"start_mode must be one of {sorted(START_MODES)}, not '{start_mode}'")
-        path = config.resolve_world(world)
-        self.world = _core.load_world(str(path))
-        self.world_name = path.stem
         self.start_mode = START_MODES[start_mode]
         self.ground_truth = ground_truth
-        self.env = _core.ExploreEnv(self.world, options or config.load_env_options())
+        self._load(config.resolve_world(world), options)
         self._seed: int | None = seed
         self._truth_area: float | None = None
+
+    def _load(self, path: Path, options: _core.ExploreEnvOptions | None = None) -> None:
+        self.world = _core.load_world(str(path))
+        self.world_name = path.stem
+        self.env = _core.ExploreEnv(self.world, options or config.load_env_options())
 
     def reseed(self, seed: int) -> None:
         """Reseed the simulator (noise, random starts) at the next reset."""
@@ -109,6 +112,37 @@ class CoreBackend:
 
     def step_limit(self) -> int | None:
         return self.world.step_limit
+
+
+class WorldSetBackend(CoreBackend):
+    """A CoreBackend that draws its world from a set at every reset (seeded), for training on
+    many buildings (config.resolve_worlds: a folder, or generated seeds 'gen:A:B')."""
+
+    def __init__(
+        self,
+        worlds: Sequence[Path],
+        start_mode: str = "random",
+        seed: int = 0,
+        options: _core.ExploreEnvOptions | None = None,
+    ) -> None:
+        if not worlds:
+            raise ValueError("WorldSetBackend: no worlds")
+        self.worlds = worlds
+        self.rng = np.random.default_rng(seed)
+        self.options = options
+        self._episode_seed = seed
+        super().__init__(self._draw(), start_mode, seed, True, options)
+
+    def _draw(self) -> Path:
+        return self.worlds[int(self.rng.integers(len(self.worlds)))]
+
+    def reset(self) -> Observation:
+        if len(self.worlds) > 1:
+            self._load(self._draw(), self.options)
+            # A fresh environment starts unseeded: give each episode its own simulator seed.
+            self._episode_seed += 1
+            self.reseed(self._episode_seed)
+        return super().reset()
 
 
 def _pose(p: _core.Pose2) -> tuple[float, float, float]:

@@ -70,6 +70,7 @@ class RunOptions:
     seed: int = 0
     tensorboard: bool = True
     progress: bool = True  # one line per episode on the console
+    wall_time_s: float = 0.0  # stop (with a checkpoint) after this much wall time; 0 = none [s]
     return_to_start: bool = False  # deploy: drive back to the episode's start pose when done
     completion: CompletionOptions = field(default_factory=CompletionOptions)  # deploy
 
@@ -171,6 +172,7 @@ class Run:
         sequential loop of thesis table 3.1.
         """
         self.last_record = None
+        self.run_start_s = time.monotonic()
         try:
             with ThreadPoolExecutor(max_workers=len(self.slots)) as pool:
                 self._pool, self._pending = pool, {}
@@ -197,6 +199,8 @@ class Run:
         return sum(1 for _, action in self._pending.values() if action is not None)
 
     def _can_decide(self) -> bool:
+        if self.opt.wall_time_s and time.monotonic() - self.run_start_s > self.opt.wall_time_s:
+            return False  # the recipe's budget: stop here, checkpoint, resume later
         return not self.training or self.agent.steps + self._in_flight() < self.opt.steps
 
     def _can_start(self) -> bool:

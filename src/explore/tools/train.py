@@ -3,6 +3,11 @@
     train --backend core --world simple --steps 10000 --run_dir runs/simple [--envs 2]
     train --backend ros  --world simple --steps 10000 --run_dir runs/simple   # = train.launch
     train --backend core --mode eval --checkpoint runs/simple/checkpoint.pt --episodes 20 ...
+    train --backend core --world gen:0:10000 --network qmap --run_dir runs/generalist
+
+--world also takes a folder of worlds or generated buildings (gen:A:B, seeds 0-9999 are the
+training set; explore.world_gen), one drawn per episode with random starts. --wall_time_s stops
+with a checkpoint after that long (the recipes of `make train-*`; --resume continues).
 
 --backend core steps the C++ simulator, SLAM and navigator in this process (explore.env), with
 --envs environments on threads beside the learner; --backend ros runs `roslaunch explore
@@ -38,7 +43,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--backend", choices=("core", "ros"), default="core")
     p.add_argument("--mode", choices=("train", "eval"), default="train")
-    p.add_argument("--world", default="simple", help="world name or YAML path")
+    p.add_argument(
+        "--world",
+        default="simple",
+        help="world name or YAML; core: also a folder of worlds or gen:A:B (generated seeds "
+        "A..B-1), one drawn per episode",
+    )
     p.add_argument("--run_dir", type=Path, required=True)
     p.add_argument("--steps", type=int, default=10000, help="train: decisions in total")
     p.add_argument("--episodes", type=int, default=0, help="episodes in total; 0 = no limit")
@@ -54,22 +64,34 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--envs", type=int, default=1, help="core: environments in parallel")
     p.add_argument("--checkpoint_every", type=int, default=50, help="episodes")
     p.add_argument("--render_every", type=int, default=50, help="episodes; 0 = never")
+    p.add_argument(
+        "--wall_time_s", type=float, default=0.0, help="stop with a checkpoint after this; 0 = none"
+    )
     return p
 
 
 def run_core(args: argparse.Namespace) -> int:
     from explore.decision import load_agent_config
-    from explore.env import CoreBackend
+    from explore.env import CoreBackend, WorldSetBackend
     from explore.training import Run, RunOptions
 
     overrides = {"network": args.network} if args.network else {}
     if args.reward:
         overrides["reward.kind"] = args.reward
     cfg = load_agent_config(args.agent_config, **overrides)
-    backends = [
-        CoreBackend(args.world, start_mode=args.start_mode, seed=args.seed + i)
-        for i in range(max(1, args.envs))
-    ]
+    worlds = config.resolve_worlds(args.world)
+    if len(worlds) == 1:
+        backends = [
+            CoreBackend(worlds[0], start_mode=args.start_mode, seed=args.seed + i)
+            for i in range(max(1, args.envs))
+        ]
+    else:  # a world set: each environment draws its own world per episode
+        backends = [
+            WorldSetBackend(
+                worlds, start_mode=args.start_mode or "random", seed=args.seed + 1000 * i
+            )
+            for i in range(max(1, args.envs))
+        ]
     options = RunOptions(
         run_dir=args.run_dir,
         mode=args.mode,
@@ -80,6 +102,7 @@ def run_core(args: argparse.Namespace) -> int:
         checkpoint_every=args.checkpoint_every,
         render_every=args.render_every,
         seed=args.seed,
+        wall_time_s=args.wall_time_s,
     )
     run = Run(options, cfg, backends)
     # Ctrl-C: finish through Run's shutdown path (checkpoint) rather than a traceback.

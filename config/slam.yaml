@@ -48,6 +48,7 @@ sequential_matcher:               # keyframe vs running buffer; also refines nea
   fine_angle_step_rad: 0.00175    # fine angular step (0.1 deg) [rad]
   smear_sigma_m: 0.03             # Gaussian smear of map points in the grid [m]
   coarse_point_spacing_m: 0.05    # coarse search uses one scan point per cell of this size [m]
+  fine_point_spacing_m: 0.05      # fine lattice search too (the refinement fits every point) [m]
   num_coarse_candidates: 6        # best coarse poses searched again finely [-]
   distance_penalty_gain: 0.2      # Karto's distance penalty: 1 - gain d^2 / variance [-]
   distance_variance_penalty_m2: 0.3   # [m^2]
@@ -77,6 +78,7 @@ loop_matcher:                     # wide, coarse search that proposes loop closu
   refine: false                   # the sequential matcher refines accepted loop proposals
 
 tracking_matcher:                 # non-keyframe scans; uses the sequential matcher's grid
+  fine_point_spacing_m: 0.05      # [m]
   search_window_m: 0.1            # [m]
   search_angle_rad: 0.0873        # 5 deg [rad]
   coarse_angle_step_rad: 0.00873  # [rad]

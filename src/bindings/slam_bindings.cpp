@@ -82,6 +82,7 @@ void BindSlam(py::module_& m) {
       .def_readwrite("fine_angle_step_rad", &MO::fine_angle_step_rad)
       .def_readwrite("smear_sigma_m", &MO::smear_sigma_m)
       .def_readwrite("coarse_point_spacing_m", &MO::coarse_point_spacing_m)
+      .def_readwrite("fine_point_spacing_m", &MO::fine_point_spacing_m)
       .def_readwrite("num_coarse_candidates", &MO::num_coarse_candidates)
       .def_readwrite("distance_penalty_gain", &MO::distance_penalty_gain)
       .def_readwrite("distance_variance_penalty_m2", &MO::distance_variance_penalty_m2)

@@ -40,6 +40,7 @@ void ReadMatcher(ParamReader& r, const std::string& p, slam::CorrelativeScanMatc
   EXPLORE_READ(r, p, m, fine_angle_step_rad);
   EXPLORE_READ(r, p, m, smear_sigma_m);
   EXPLORE_READ(r, p, m, coarse_point_spacing_m);
+  EXPLORE_READ(r, p, m, fine_point_spacing_m);
   EXPLORE_READ(r, p, m, num_coarse_candidates);
   EXPLORE_READ(r, p, m, distance_penalty_gain);
   EXPLORE_READ(r, p, m, distance_variance_penalty_m2);

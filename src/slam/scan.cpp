@@ -32,29 +32,61 @@ PointScan PreprocessScan(const LaserScan& scan, const Pose2& sensor_in_base,
   return out;
 }
 
-std::vector<Eigen::Vector2f> VoxelFilter(const std::vector<Eigen::Vector2f>& points_m,
-                                         double cell_size_m) {
-  if (cell_size_m <= 0.0 || points_m.empty()) return points_m;
-  const double inv = 1.0 / cell_size_m;
-  std::vector<std::pair<uint64_t, size_t>> keyed(points_m.size());
-  for (size_t i = 0; i < points_m.size(); ++i) {
-    // Offset keeps cell indices positive for any point within +-1e6 cells.
-    const auto cx = static_cast<uint64_t>(std::floor(points_m[i].x() * inv) + 1048576.0);
-    const auto cy = static_cast<uint64_t>(std::floor(points_m[i].y() * inv) + 1048576.0);
-    keyed[i] = {(cy << 32) | cx, i};
-  }
-  std::sort(keyed.begin(), keyed.end());
+namespace {
+
+// The mean point of each run of equal cells in sorted keys, in key order.
+template <typename Key, typename CellOf, typename IndexOf>
+std::vector<Eigen::Vector2f> MeansPerCell(const std::vector<Key>& sorted, CellOf cell_of,
+                                          IndexOf index_of,
+                                          const std::vector<Eigen::Vector2f>& points_m) {
   std::vector<Eigen::Vector2f> out;
-  for (size_t i = 0; i < keyed.size();) {
-    size_t j = i;
+  for (size_t i = 0; i < sorted.size();) {
+    const uint64_t cell = cell_of(sorted[i]);
     Eigen::Vector2d sum = Eigen::Vector2d::Zero();
-    for (; j < keyed.size() && keyed[j].first == keyed[i].first; ++j) {
-      sum += points_m[keyed[j].second].cast<double>();
+    size_t j = i;
+    for (; j < sorted.size() && cell_of(sorted[j]) == cell; ++j) {
+      sum += points_m[index_of(sorted[j])].template cast<double>();
     }
     out.push_back((sum / static_cast<double>(j - i)).cast<float>());
     i = j;
   }
   return out;
+}
+
+}  // namespace
+
+std::vector<Eigen::Vector2f> VoxelFilter(const std::vector<Eigen::Vector2f>& points_m,
+                                         double cell_size_m) {
+  if (cell_size_m <= 0.0 || points_m.empty()) return points_m;
+  const double inv = 1.0 / cell_size_m;
+  // Cell (y, x) as 21 bits each; the offset keeps indices positive within +-2^20 cells.
+  auto cell_key = [inv](const Eigen::Vector2f& p) {
+    auto index = [](double v) {
+      return static_cast<uint64_t>(std::clamp(std::floor(v) + 1048576.0, 0.0, 2097151.0));
+    };
+    return (index(p.y() * inv) << 21) | index(p.x() * inv);
+  };
+  constexpr int kIndexBits = 22;
+  if (points_m.size() < (size_t{1} << kIndexBits)) {
+    // One integer per point, the cell above its index: a plain integer sort groups the cells in
+    // (y, x) order with each cell's points in input order (twice as fast as sorting pairs).
+    std::vector<uint64_t> keys(points_m.size());
+    for (size_t i = 0; i < points_m.size(); ++i) {
+      keys[i] = (cell_key(points_m[i]) << kIndexBits) | i;
+    }
+    std::sort(keys.begin(), keys.end());
+    const uint64_t mask = (uint64_t{1} << kIndexBits) - 1;
+    return MeansPerCell(
+        keys, [](uint64_t k) { return k >> kIndexBits; }, [mask](uint64_t k) { return k & mask; },
+        points_m);
+  }
+  std::vector<std::pair<uint64_t, size_t>> keyed(points_m.size());
+  for (size_t i = 0; i < points_m.size(); ++i) keyed[i] = {cell_key(points_m[i]), i};
+  std::sort(keyed.begin(), keyed.end());
+  using Keyed = std::pair<uint64_t, size_t>;
+  return MeansPerCell(
+      keyed, [](const Keyed& k) { return k.first; }, [](const Keyed& k) { return k.second; },
+      points_m);
 }
 
 std::vector<Eigen::Vector2f> TransformPoints(const std::vector<Eigen::Vector2f>& points_m,

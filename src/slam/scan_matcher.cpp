@@ -239,14 +239,17 @@ MatchResult CorrelativeScanMatcher::Match(const CorrelationMap& map,
   const int side_f = 2 * half_f + 1;
   const int n_fine_angles =
       std::max(0, static_cast<int>(std::round(o.coarse_angle_step_rad / o.fine_angle_step_rad)));
+  const std::vector<Eigen::Vector2f> fine_points =
+      o.fine_point_spacing_m > 0.0 ? VoxelFilter(scan_points_m, o.fine_point_spacing_m)
+                                   : scan_points_m;
   const double fine_norm =
-      1.0 / (LikelihoodGrid::kMaxValue * static_cast<double>(scan_points_m.size()));
+      1.0 / (LikelihoodGrid::kMaxValue * static_cast<double>(fine_points.size()));
   Candidate best{-1.0, 0.0, guess.x, guess.y, guess.yaw};
   for (size_t k = 0; k < n_best; ++k) {
     const Candidate& c = candidates[k];
     for (int a = -n_fine_angles; a <= n_fine_angles; ++a) {
       const double yaw = c.yaw + a * o.fine_angle_step_rad;
-      ScoreWindow(fine, scan_points_m, yaw, Eigen::Vector2d(c.x, c.y), half_f, &scores);
+      ScoreWindow(fine, fine_points, yaw, Eigen::Vector2d(c.x, c.y), half_f, &scores);
       for (int j = -half_f; j <= half_f; ++j) {
         for (int i = -half_f; i <= half_f; ++i) {
           const double response = scores[(j + half_f) * side_f + i + half_f] * fine_norm;
@@ -265,7 +268,7 @@ MatchResult CorrelativeScanMatcher::Match(const CorrelationMap& map,
   // Covariance from the spread of near-best responses (Karto): positions at the best heading,
   // then headings at the best position, each weighted by its response.
   const double floor_score = best.score - o.covariance_response_drop;
-  ScoreWindow(fine, scan_points_m, best.yaw, Eigen::Vector2d(best.x, best.y), half_f, &scores);
+  ScoreWindow(fine, fine_points, best.yaw, Eigen::Vector2d(best.x, best.y), half_f, &scores);
   double norm = 0.0, sxx = 0.0, sxy = 0.0, syy = 0.0;
   for (int j = -half_f; j <= half_f; ++j) {
     for (int i = -half_f; i <= half_f; ++i) {
@@ -284,7 +287,7 @@ MatchResult CorrelativeScanMatcher::Match(const CorrelationMap& map,
   const int n_cov_angles = 2 * n_fine_angles;
   for (int a = -n_cov_angles; a <= n_cov_angles; ++a) {
     const double da = a * o.fine_angle_step_rad;
-    ScoreWindow(fine, scan_points_m, best.yaw + da, Eigen::Vector2d(best.x, best.y), 0, &single);
+    ScoreWindow(fine, fine_points, best.yaw + da, Eigen::Vector2d(best.x, best.y), 0, &single);
     double score = single[0] * fine_norm;
     if (penalize) score *= Penalty(best.x - guess.x, best.y - guess.y, best.yaw + da - guess.yaw);
     if (score < floor_score) continue;

@@ -28,6 +28,9 @@ struct CorrelativeScanMatcherOptions {
   double smear_sigma_m = 0.03;
   /// The coarse search uses the scan thinned to one point per cell of this size (0: all), metres.
   double coarse_point_spacing_m = 0.05;
+  /// The fine lattice search and its covariance use the scan thinned to one point per cell of
+  /// this size (0: all); the refinement always fits every point, metres.
+  double fine_point_spacing_m = 0.0;
   /// Best coarse poses searched again at fine resolution.
   int num_coarse_candidates = 6;
   /// Karto's penalty for straying from the guess: response *= max(min_distance_penalty,

@@ -428,3 +428,12 @@ def test_import_map_usage_errors(tmp_path: Path) -> None:
     assert proc.returncode == 2 and "--resolution" in proc.stderr
     proc = _run_import("--format", "pgm", "--resolution", "0.1", "--out", str(tmp_path), "x.png")
     assert proc.returncode == 2
+
+
+def test_a_relative_world_path_resolves_to_an_absolute_one(monkeypatch, tmp_path) -> None:
+    from explore import config
+
+    monkeypatch.chdir(config.PACKAGE_DIR)
+    # roslaunch starts nodes in another directory: a relative path must not travel as is.
+    p = config.resolve_world("worlds/simple.yaml")
+    assert p.is_absolute() and p.exists()

@@ -134,7 +134,8 @@ def resolve_world(name_or_path: str | Path) -> Path:
     """A world YAML path from a shipped world's name ('complex') or a path."""
     p = Path(name_or_path)
     if p.suffix in (".yaml", ".yml"):
-        return p
+        # Absolute: the path travels to nodes that roslaunch starts in another directory.
+        return p.resolve()
     return WORLDS_DIR / f"{p}.yaml"
 
 

@@ -32,7 +32,8 @@ void BindEnv(py::module_& m) {
       .def_readwrite("goal_timeout_s", &NavigatorOptions::goal_timeout_s)
       .def_readwrite("collision_abort_s", &NavigatorOptions::collision_abort_s)
       .def_readwrite("abort_on_bumper", &NavigatorOptions::abort_on_bumper)
-      .def_readwrite("use_scan_obstacles", &NavigatorOptions::use_scan_obstacles);
+      .def_readwrite("use_scan_obstacles", &NavigatorOptions::use_scan_obstacles)
+      .def_readwrite("goal_beyond_map_m", &NavigatorOptions::goal_beyond_map_m);
 
   py::class_<ExploreEnvOptions>(m, "ExploreEnvOptions")
       .def(py::init<>())

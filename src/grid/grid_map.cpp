@@ -44,6 +44,27 @@ GridMap PadMap(const GridMap& map, int cells) {
   return out;
 }
 
+GridMap GrowToCover(const GridMap& map, double x_m, double y_m) {
+  int cx, cy;
+  map.WorldToCell(x_m, y_m, &cx, &cy);
+  if (map.InBounds(cx, cy)) return map;
+  const int left = std::max(0, -cx), bottom = std::max(0, -cy);
+  const int right = std::max(0, cx - (map.width - 1)), top = std::max(0, cy - (map.height - 1));
+  GridMap out;
+  out.width = map.width + left + right;
+  out.height = map.height + bottom + top;
+  out.resolution_m = map.resolution_m;
+  out.origin_x_m = map.origin_x_m - left * map.resolution_m;
+  out.origin_y_m = map.origin_y_m - bottom * map.resolution_m;
+  out.cells.assign(static_cast<size_t>(out.width) * out.height, GridMap::kUnknown);
+  for (int y = 0; y < map.height; ++y) {
+    std::copy(map.cells.begin() + static_cast<size_t>(y) * map.width,
+              map.cells.begin() + static_cast<size_t>(y + 1) * map.width,
+              out.cells.begin() + static_cast<size_t>(y + bottom) * out.width + left);
+  }
+  return out;
+}
+
 std::vector<Box2> MergeBlockingCells(const GridMap& map, bool unknown_blocks) {
   auto blocks = [&](int8_t v) { return v > GridMap::kFree || (unknown_blocks && v == GridMap::kUnknown); };
   struct Open {

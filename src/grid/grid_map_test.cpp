@@ -74,3 +74,31 @@ TEST(GridMap, WorldToCellUsesOrigin) {
 
 }  // namespace
 }  // namespace explore::grid
+
+namespace explore::grid {
+namespace {
+
+TEST(GridMap, GrowToCoverAddsUnknownOnTheNeededSidesOnly) {
+  GridMap m;
+  m.width = 4;
+  m.height = 3;
+  m.resolution_m = 0.5;
+  m.origin_x_m = 1.0;
+  m.origin_y_m = -1.0;
+  m.cells.assign(12, 0);
+  m.cells[0] = 100;
+  EXPECT_EQ(GrowToCover(m, 2.0, 0.0).width, 4);  // inside: unchanged
+  const GridMap g = GrowToCover(m, -0.2, 1.3);     // 3 cells left, 2 rows up
+  EXPECT_EQ(g.width, 7);
+  EXPECT_EQ(g.height, 5);
+  EXPECT_DOUBLE_EQ(g.origin_x_m, -0.5);
+  EXPECT_DOUBLE_EQ(g.origin_y_m, -1.0);
+  EXPECT_EQ(g.at(3, 0), 100);               // the old cell (0, 0), moved right by 3
+  EXPECT_EQ(g.at(0, 4), GridMap::kUnknown);
+  int cx, cy;
+  g.WorldToCell(-0.2, 1.3, &cx, &cy);
+  EXPECT_TRUE(g.InBounds(cx, cy));
+}
+
+}  // namespace
+}  // namespace explore::grid

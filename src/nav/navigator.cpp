@@ -33,6 +33,7 @@ void Validate(const NavigatorOptions& o) {
   if (o.global_planner != "astar" && o.global_planner != "ompl") {
     throw std::invalid_argument("global_planner must be astar or ompl, not " + o.global_planner);
   }
+  if (!(o.goal_beyond_map_m >= 0.0)) throw std::invalid_argument("goal_beyond_map_m must be >= 0");
 }
 
 Navigator::Navigator(NavigatorOptions options)
@@ -44,8 +45,23 @@ Navigator::Navigator(NavigatorOptions options)
 }
 
 void Navigator::SetMap(const grid::GridMap& map) {
-  costmap_.SetMap(map);
+  map_ = map;
   has_map_ = true;
+  UpdateCostmap();
+}
+
+void Navigator::UpdateCostmap() {
+  if (!goal_) {
+    costmap_.SetMap(map_);
+    return;
+  }
+  // A goal past the map's edge (a SLAM map that has not grown there yet): unknown space up to
+  // it, which the planner crosses at unknown_cost. Too far is left to fail as out of map.
+  const double gx = goal_->pose.x, gy = goal_->pose.y;
+  const double dx = std::max({map_.origin_x_m - gx, gx - (map_.origin_x_m + map_.width * map_.resolution_m), 0.0});
+  const double dy = std::max({map_.origin_y_m - gy, gy - (map_.origin_y_m + map_.height * map_.resolution_m), 0.0});
+  const bool cover = std::hypot(dx, dy) <= options_.goal_beyond_map_m;
+  costmap_.SetMap(cover ? grid::GrowToCover(map_, gx, gy) : map_);
 }
 
 void Navigator::SetScanObstacles(const std::vector<Eigen::Vector2d>& points_m) {
@@ -58,6 +74,7 @@ void Navigator::SetGoal(const Pose2& goal, double now_s) {
   g.start_s = g.progress_s = now_s;
   goal_ = g;
   teb_.Reset();
+  if (has_map_) UpdateCostmap();
 }
 
 const std::vector<Eigen::Vector2d>& Navigator::global_path() const {

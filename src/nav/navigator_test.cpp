@@ -97,6 +97,27 @@ TEST(Navigator, TypedAborts) {
   }
 }
 
+TEST(Navigator, PlansToAGoalPastTheMapThroughUnknownSpace) {
+  // A 4 x 2 m map of free space only (a SLAM map that has seen just this): a goal 2 m past
+  // its right edge is planned through the unknown cells the costmap grows to; one farther than
+  // goal_beyond_map_m is out of the map.
+  grid::GridMap m = Room(false);
+  for (int y = 2; y < m.height - 2; ++y) m.cells[static_cast<size_t>(y) * m.width + m.width - 1] = -1;
+  for (int y = 2; y < m.height - 2; ++y) m.cells[static_cast<size_t>(y) * m.width + m.width - 2] = -1;
+  NavigatorOptions o = Options();
+  o.goal_beyond_map_m = 5.0;
+  Navigator nav(o);
+  nav.SetMap(m);
+  nav.SetGoal({6.0, 1.0, 0.0}, 0.0);
+  const CycleResult r = nav.Cycle(0.0, {0.5, 1.0, 0.0}, {}, false);
+  EXPECT_EQ(r.state, GoalState::kActive) << r.message;
+  ASSERT_FALSE(nav.global_path().empty());
+  EXPECT_NEAR(nav.global_path().back().x(), 6.0, 0.05);
+  EXPECT_GT(nav.costmap().width(), m.width);  // grown to the goal
+  nav.SetGoal({12.0, 1.0, 0.0}, 0.0);
+  EXPECT_EQ(nav.Cycle(0.0, {0.5, 1.0, 0.0}, {}, false).message, "goal_out_of_map");
+}
+
 TEST(Navigator, ScanEndpointsKeepValidReturnsInTheMapFrame) {
   const std::vector<float> ranges{1.0f, std::numeric_limits<float>::infinity(), 0.05f, 2.0f};
   // Laser at (1, 2) facing +y; beams at 0, 90, 180, 270 degrees.

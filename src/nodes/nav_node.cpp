@@ -110,6 +110,7 @@ nav::NavigatorOptions ReadNavigatorOptions(ParamReader& r, const sim::FootprintO
   EXPLORE_READ(r, "", o, collision_abort_s);
   EXPLORE_READ(r, "", o, abort_on_bumper);
   EXPLORE_READ(r, "", o, use_scan_obstacles);
+  EXPLORE_READ(r, "", o, goal_beyond_map_m);
   nav::Validate(o);
   return o;
 }

@@ -37,6 +37,10 @@ struct GridMap {
 /// The map grown by `cells` unknown cells on every side (same resolution, origin moved).
 GridMap PadMap(const GridMap& map, int cells);
 
+/// map grown with unknown cells on the sides needed so the world point (x_m, y_m) lies inside
+/// (unchanged if it does already), metres.
+GridMap GrowToCover(const GridMap& map, double x_m, double y_m);
+
 /// Covers every cell that blocks motion (occupied, and unknown when unknown_blocks) with
 /// axis-aligned boxes: horizontal runs of blocking cells merged with identical runs in the rows
 /// above. Walls of a drawn map become a few boxes each instead of one box per cell.

@@ -36,6 +36,9 @@ struct NavigatorOptions {
   double collision_abort_s = 3.0;        ///< abort "blocked" when in collision this long, s
   bool abort_on_bumper = true;           ///< abort "collision" on bumper contact
   bool use_scan_obstacles = true;        ///< the live scan's endpoints are obstacles too
+  /// A goal up to this far outside the map is planned to through unknown space (the costmap
+  /// grows to cover it); farther ones abort goal_out_of_map, m [0, inf)
+  double goal_beyond_map_m = 15.0;
 };
 
 /// Sets the fields that follow from the robot's hull: the costmap's inscribed radius and the
@@ -91,6 +94,8 @@ class Navigator {
   const NavigatorOptions& options() const { return options_; }
 
  private:
+  /// The costmap from map_, grown to cover the active goal when it lies past the map.
+  void UpdateCostmap();
   struct ActiveGoal {
     Pose2 pose;
     double start_s = 0.0;
@@ -113,6 +118,7 @@ class Navigator {
   teb::TebPlanner teb_;
   std::optional<ActiveGoal> goal_;
   bool has_map_ = false;
+  grid::GridMap map_;  // the latest map, so the costmap can grow to a goal beyond it
   std::vector<Eigen::Vector2d> no_path_;
 };
 

@@ -68,6 +68,7 @@ void BindEnv(py::module_& m) {
       .def_readonly("goals", &env::EnvStats::goals)
       .def_readonly("physics_s", &env::EnvStats::physics_s)
       .def_readonly("slam_s", &env::EnvStats::slam_s)
+      .def_readonly("slam_max_s", &env::EnvStats::slam_max_s)
       .def_readonly("map_s", &env::EnvStats::map_s)
       .def_readonly("scan_layer_s", &env::EnvStats::scan_layer_s)
       .def_readonly("control_s", &env::EnvStats::control_s);

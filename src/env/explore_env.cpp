@@ -1,5 +1,6 @@
 #include "explore/env/explore_env.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 
@@ -9,13 +10,18 @@ namespace {
 /// Adds the wall time of its scope to a counter, seconds.
 class ScopedTimer {
  public:
-  explicit ScopedTimer(double* total) : total_(total), start_(std::chrono::steady_clock::now()) {}
+  /// Adds the scope's wall time to *total and, if given, raises *longest to it.
+  explicit ScopedTimer(double* total, double* longest = nullptr)
+      : total_(total), longest_(longest), start_(std::chrono::steady_clock::now()) {}
   ~ScopedTimer() {
-    *total_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+    *total_ += s;
+    if (longest_) *longest_ = std::max(*longest_, s);
   }
 
  private:
   double* total_;
+  double* longest_;
   std::chrono::steady_clock::time_point start_;
 };
 
@@ -72,7 +78,7 @@ void ExploreEnv::OnScan() {
   const double now = scan.stamp_s;
   ++stats_.scans;
   {
-    ScopedTimer timer(&stats_.slam_s);
+    ScopedTimer timer(&stats_.slam_s, &stats_.slam_max_s);
     const bool keyframe =
         slam_.AddScan(now, sim_.odom_pose(), scan.ranges_m, scan.angle_min_rad,
                       scan.angle_increment_rad, scan.range_min_m, scan.range_max_m);

@@ -53,6 +53,7 @@ struct EnvStats {
   int64_t goals = 0;
   double physics_s = 0.0;    ///< simulator steps (motion, contacts, lidar)
   double slam_s = 0.0;       ///< Slam::AddScan
+  double slam_max_s = 0.0;   ///< the longest single Slam::AddScan
   double map_s = 0.0;        ///< Slam::BuildMap and the costmap's static layer
   double scan_layer_s = 0.0; ///< the costmap's scan obstacle layer
   double control_s = 0.0;    ///< Navigator::Cycle (A* replanning and TEB)

@@ -10,7 +10,7 @@ V + A - mean_a A (dueling aggregation, per sample, over actions).
   IMPALA-CNN layout (Espeholt et al. 2018) that is standard for RL from images: three stages of
   conv 3x3 + max-pool 3x3/2 + two residual blocks, 32, 64 and 64 channels, no normalisation (batch
   statistics would differ between the online and the target net), then the same FC head.
-- qmap: fully convolutional (thesis 5.2 D: not tied to one map size): a stem at input
+- qmap: fully convolutional (thesis 5.2 D: not tied to one map size): a thin 3x3 stem at input
   resolution, max-pooled to the action grid (the input side over the action side, 2 for 64 px
   and 32 x 32 actions), dilated 3x3 convolutions (dilations 1, 2, 4, 8: a receptive field of 31
   action cells) and a 1x1 convolution giving the advantage of every action cell in place; V from
@@ -145,13 +145,13 @@ class QMap(nn.Module):
                 "(input side / action side must be a whole number)"
             )
         self.stride = stride
-        self.stem = nn.Sequential(
-            nn.Conv2d(c, channels, 3, padding=1),
-            nn.ReLU(),
-            nn.Conv2d(channels, channels, 3, padding=1),
+        # One thin convolution at input resolution (the expensive place), the rest on the grid.
+        self.stem = nn.Sequential(nn.Conv2d(c, channels // 2, 3, padding=1), nn.ReLU())
+        self.down = nn.Sequential(
+            nn.MaxPool2d(stride) if stride > 1 else nn.Identity(),
+            nn.Conv2d(channels // 2, channels, 3, padding=1),
             nn.ReLU(),
         )
-        self.down = nn.MaxPool2d(stride) if stride > 1 else nn.Identity()
         context: list[nn.Module] = []
         for d in dilations:
             context += [nn.Conv2d(channels, channels, 3, padding=d, dilation=d), nn.ReLU()]

@@ -3,12 +3,14 @@
 (deploy.test): the safety layer's e-stop and odometry watchdog, killing and respawning the
 navigation, the SLAM and the decision node mid-run, exploration of `complex` to completion with
 the frontier policy and the map saved in map_server format; then a run with a checkpoint (an
-untrained network: the mechanism, not the policy's quality) that drives back to its start."""
+untrained network: the mechanism, not the policy's quality; EXPLORE_DEPLOY_CHECKPOINT names a
+trained one instead) that drives back to its start."""
 
 from __future__ import annotations
 
 import json
 import math
+import os
 import signal
 import subprocess
 import tempfile
@@ -232,8 +234,13 @@ class DeployTest(unittest.TestCase):
         from explore.decision import D3QNAgent, load_agent_config, save_policy, state_shape
         from explore.exploration import n_actions
 
-        cfg = load_agent_config()
-        ckpt = save_policy(tmp / "policy.pt", D3QNAgent(cfg, n_actions(cfg), state_shape(cfg)))
+        # EXPLORE_DEPLOY_CHECKPOINT: a trained checkpoint to deploy instead of a fresh network.
+        given = os.environ.get("EXPLORE_DEPLOY_CHECKPOINT")
+        if given:
+            ckpt = Path(given)
+        else:
+            cfg = load_agent_config()
+            ckpt = save_policy(tmp / "policy.pt", D3QNAgent(cfg, n_actions(cfg), state_shape(cfg)))
         run_dir = tmp / "d3qn"
         n = len(g.episodes)
         proc = start_explore(run_dir, policy="d3qn", checkpoint=ckpt, return_to_start="true")

@@ -250,6 +250,8 @@ class Run:
                     self.last_record = self._finish_episode(
                         slot, None, slot.episode.metrics(), False, outcome=done
                     )
+                    if self._can_start():
+                        self._submit(slot, None)
                     return
             self._decide(slot)
             return

@@ -2,9 +2,8 @@
 """rostest of `roslaunch explore explore.launch` against the simulator as a plain robot driver
 (deploy.test): the safety layer's e-stop and odometry watchdog, killing and respawning the
 navigation, the SLAM and the decision node mid-run, exploration of `complex` to completion with
-the frontier policy and the map saved in map_server format; then a run with a checkpoint (an
-untrained network: the mechanism, not the policy's quality; EXPLORE_DEPLOY_CHECKPOINT names a
-trained one instead) that drives back to its start."""
+the frontier policy and the map saved in map_server format; then a run with a checkpoint (the
+shipped models/qmap_complex.pt, or EXPLORE_DEPLOY_CHECKPOINT) that drives back to its start."""
 
 from __future__ import annotations
 
@@ -32,6 +31,7 @@ from explore.exploration import reachable_free_area_m2
 from explore.map_io import load_map
 
 WORLD = config.resolve_world("complex")
+SHIPPED = str(config.PACKAGE_DIR / "models" / "qmap_complex.pt")
 DONE = ("policy_done", "no_frontier", "stalled", "step_limit")
 
 
@@ -234,9 +234,9 @@ class DeployTest(unittest.TestCase):
         from explore.decision import D3QNAgent, load_agent_config, save_policy, state_shape
         from explore.exploration import n_actions
 
-        # EXPLORE_DEPLOY_CHECKPOINT: a trained checkpoint to deploy instead of a fresh network.
-        given = os.environ.get("EXPLORE_DEPLOY_CHECKPOINT")
-        if given:
+        # The shipped policy (models/), or EXPLORE_DEPLOY_CHECKPOINT, else a fresh network.
+        given = os.environ.get("EXPLORE_DEPLOY_CHECKPOINT") or SHIPPED
+        if Path(given).exists():
             ckpt = Path(given)
         else:
             cfg = load_agent_config()

@@ -31,6 +31,7 @@ from explore.decision.actions import OBSTACLE, TARGET_NAMES, UNKNOWN, VALID, Act
 from explore.decision.agent import D3QNAgent, double_dqn_target, linear_schedule
 from explore.decision.checkpoint import (
     CheckpointError,
+    checkpoint_network,
     load_checkpoint,
     save_checkpoint,
     save_policy,
@@ -78,6 +79,7 @@ __all__ = [
     "path_cost",
     "save_checkpoint",
     "save_policy",
+    "checkpoint_network",
     "state_shape",
     "step_limit",
     "step_reward",

@@ -95,6 +95,15 @@ def save_policy(path: Path | str, agent: D3QNAgent, extra: dict[str, Any] | None
     return path
 
 
+def checkpoint_network(path: Path | str) -> str:
+    """The network a checkpoint was made for (its metadata), so a host can build the agent to
+    load it; CheckpointError if unreadable."""
+    try:
+        return str(json.loads(torch.load(Path(path), weights_only=True)["meta"])["network"])
+    except Exception as e:
+        raise CheckpointError(f"{path}: not a readable checkpoint ({type(e).__name__}: {e})") from e
+
+
 def _differences(saved: Any, current: Any, prefix: str = "") -> list[str]:
     if isinstance(saved, dict) and isinstance(current, dict):
         out = []

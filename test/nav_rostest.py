@@ -84,6 +84,8 @@ class NavActionTest(unittest.TestCase):
 
     def test_3_a_new_goal_preempts_the_old(self) -> None:
         self.assertTrue(self.reset(mode="", pose=Pose2D(), seed=-1).success)
+        # Scans from before the teleport leave obstacles in the costmap until the next ones.
+        rospy.sleep(1.0)
         # The plain ActionClient keeps a handle per goal, so the first goal's end can be read.
         client = actionlib.ActionClient("move_base", MoveBaseAction)
         self.assertTrue(client.wait_for_server(rospy.Duration(30)))
@@ -94,7 +96,9 @@ class NavActionTest(unittest.TestCase):
         while second.get_goal_status() not in (GoalStatus.SUCCEEDED, GoalStatus.ABORTED):
             self.assertLess(rospy.Time.now(), deadline, "second goal never finished")
             rospy.sleep(0.1)
-        self.assertEqual(first.get_goal_status(), GoalStatus.PREEMPTED)
+        self.assertEqual(
+            first.get_goal_status(), GoalStatus.PREEMPTED, first.get_goal_status_text()
+        )
         self.assertEqual(second.get_goal_status(), GoalStatus.SUCCEEDED)
 
 

@@ -56,12 +56,13 @@ def test_completion_by_frontiers_failures_and_stalling() -> None:
     ep.start()
     done = MapCompletion(CompletionOptions(stall_decisions=2, stall_gain_m2=0.1))
     assert done.update(ep) is None  # a fresh map: frontiers all around
-    # Navigation failed next to every frontier: none is reachable any more.
+    # Navigation failed next to every frontier, once: that may be passing; twice: unreachable.
     blocked = MapCompletion()
-    for f in find_frontiers(ep):
-        info = {"target": "valid", "nav": "failed", "goal": (*f.goal_xy, 0.0)}
-        reason = blocked.update(ep, info)
-    assert reason == "no_frontier"
+    for attempt in range(2):
+        for f in find_frontiers(ep):
+            info = {"target": "valid", "nav": "failed", "goal": (*f.goal_xy, 0.0)}
+            reason = blocked.update(ep, info)
+        assert reason == (None if attempt == 0 else "no_frontier")
     # The known area does not grow for 2 decisions: stalled.
     assert done.update(ep, {"target": "obstacle", "nav": "succeeded"}) is None
     assert done.update(ep, {"target": "obstacle", "nav": "succeeded"}) == "stalled"

@@ -3,7 +3,8 @@
 Done when either
 - no reachable frontier is left: no frontier cluster of at least min_frontier_m (as the
   frontier baseline counts them) whose goal cell lies farther than blacklist_radius_m from every
-  goal that navigation failed to reach this episode; or
+  place where navigation failed failures_to_blacklist times this episode (one failure can be
+  passing: a navigation or SLAM node restarting); or
 - the known area stopped growing: less than stall_gain_m2 more known cells over the last
   stall_decisions decisions (a policy that keeps choosing goals that reveal nothing).
 """
@@ -22,7 +23,8 @@ from explore.policies import find_frontiers
 @dataclass
 class CompletionOptions:
     min_frontier_m: float = 0.75  # shorter frontier clusters do not count (explore_lite) [m]
-    blacklist_radius_m: float = 0.5  # a frontier this close to a failed goal is unreachable [m]
+    blacklist_radius_m: float = 0.5  # a frontier this close to a failed place is unreachable [m]
+    failures_to_blacklist: int = 2  # goal failures near a place that make it unreachable
     stall_decisions: int = 5  # window of the growth rule [decisions]
     stall_gain_m2: float = 0.5  # known area must grow at least this much over the window [m^2]
 
@@ -57,10 +59,14 @@ class MapCompletion:
         ):
             return "stalled"
         r = self.o.blacklist_radius_m
+
+        def unreachable(xy: tuple[float, float]) -> bool:
+            near = sum(math.hypot(xy[0] - x, xy[1] - y) < r for x, y in self.failed)
+            return near >= self.o.failures_to_blacklist
+
         reachable = [
             f
             for f in find_frontiers(episode)
-            if f.size_m >= self.o.min_frontier_m
-            and all(math.hypot(f.goal_xy[0] - x, f.goal_xy[1] - y) >= r for x, y in self.failed)
+            if f.size_m >= self.o.min_frontier_m and not unreachable(f.goal_xy)
         ]
         return None if reachable else "no_frontier"

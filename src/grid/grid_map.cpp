@@ -27,29 +27,10 @@ int GridMap::CountFree() const {
   return n;
 }
 
-GridMap PadMap(const GridMap& map, int cells) {
-  if (cells <= 0) return map;
-  GridMap out;
-  out.width = map.width + 2 * cells;
-  out.height = map.height + 2 * cells;
-  out.resolution_m = map.resolution_m;
-  out.origin_x_m = map.origin_x_m - cells * map.resolution_m;
-  out.origin_y_m = map.origin_y_m - cells * map.resolution_m;
-  out.cells.assign(static_cast<size_t>(out.width) * out.height, GridMap::kUnknown);
-  for (int y = 0; y < map.height; ++y) {
-    std::copy(map.cells.begin() + static_cast<size_t>(y) * map.width,
-              map.cells.begin() + static_cast<size_t>(y + 1) * map.width,
-              out.cells.begin() + static_cast<size_t>(y + cells) * out.width + cells);
-  }
-  return out;
-}
+namespace {
 
-GridMap GrowToCover(const GridMap& map, double x_m, double y_m) {
-  int cx, cy;
-  map.WorldToCell(x_m, y_m, &cx, &cy);
-  if (map.InBounds(cx, cy)) return map;
-  const int left = std::max(0, -cx), bottom = std::max(0, -cy);
-  const int right = std::max(0, cx - (map.width - 1)), top = std::max(0, cy - (map.height - 1));
+// map with unknown cells added on each side (counts in cells), the world position unchanged.
+GridMap Extend(const GridMap& map, int left, int bottom, int right, int top) {
   GridMap out;
   out.width = map.width + left + right;
   out.height = map.height + bottom + top;
@@ -63,6 +44,21 @@ GridMap GrowToCover(const GridMap& map, double x_m, double y_m) {
               out.cells.begin() + static_cast<size_t>(y + bottom) * out.width + left);
   }
   return out;
+}
+
+}  // namespace
+
+GridMap PadMap(const GridMap& map, int cells) {
+  if (cells <= 0) return map;
+  return Extend(map, cells, cells, cells, cells);
+}
+
+GridMap GrowToCover(const GridMap& map, double x_m, double y_m) {
+  int cx, cy;
+  map.WorldToCell(x_m, y_m, &cx, &cy);
+  if (map.InBounds(cx, cy)) return map;
+  return Extend(map, std::max(0, -cx), std::max(0, -cy), std::max(0, cx - (map.width - 1)),
+                std::max(0, cy - (map.height - 1)));
 }
 
 std::vector<Box2> MergeBlockingCells(const GridMap& map, bool unknown_blocks) {

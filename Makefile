@@ -101,9 +101,12 @@ train-thesis-simple-kp: build
 train-thesis-complex: build
 	$(RECIPE) --world complex --network resnet --start_mode random --steps 20000 \
 	  --run_dir $(ROOT)/runs/thesis_complex
-# The generalist: generated buildings (training seeds), the size-free qmap network, 2 envs.
+# The generalist: generated buildings (training seeds), the size-free qmap network warm-started
+# from the shipped complex-map model, ENVS environments (default 2).
+ENVS ?= 2
 train-generalist: build
-	$(RECIPE) --world gen:0:10000 --network qmap --start_mode random --steps 50000 --envs 2 \
+	$(RECIPE) --world gen:0:10000 --init_from $(ROOT)/models/qmap_complex.pt --start_mode random \
+	  --steps 50000 --envs $(ENVS) \
 	  --run_dir $(ROOT)/runs/generalist
 
 clean:

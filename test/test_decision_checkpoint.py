@@ -146,3 +146,17 @@ def test_a_policy_checkpoint_holds_the_network_only_and_cannot_resume(tmp_path):
     np.testing.assert_array_equal(evaluator.q_values(s), agent.q_values(s))
     with pytest.raises(CheckpointError, match="cannot resume"):
         load_checkpoint(policy, D3QNAgent(cfg(), 5, SHAPE, seed=9))
+
+
+def test_a_warm_start_takes_the_weights_and_nothing_else(tmp_path):
+    agent, _ = trained()
+    path = save_checkpoint(tmp_path / "full.pt", agent)
+    fresh = D3QNAgent(cfg(), 5, SHAPE, seed=9)
+    load_checkpoint(path, fresh, resume=False, weights_only=True)
+    for k, v in agent.online.state_dict().items():
+        assert torch.equal(fresh.online.state_dict()[k], v)
+        assert torch.equal(fresh.target.state_dict()[k], v)  # both nets start from it
+    assert fresh.steps == 0 and fresh.learn_steps == 0 and len(fresh.replay) == 0
+    assert fresh.epsilon == fresh.cfg.learner.epsilon_start
+    with pytest.raises(ValueError, match="warm start"):
+        load_checkpoint(path, fresh, resume=True, weights_only=True)

@@ -65,6 +65,7 @@ class RunOptions:
     episodes: int = 0  # stop after this many episodes in total; 0 = no limit (eval: 1 if 0)
     resume: bool = False  # continue from run_dir/checkpoint.pt
     checkpoint: Path | None = None  # eval/deploy: the trained agent; train: ignored
+    init_from: Path | None = None  # train, new run: start from this checkpoint's weights
     checkpoint_every: int = 50  # episodes between checkpoints (and one at the end)
     render_every: int = 50  # episodes between PNGs of the final map; 0 = never
     seed: int = 0
@@ -126,6 +127,8 @@ class Run:
                     f"{self.run_dir} already holds a run: resume it (resume:=true) or choose "
                     "another run_dir"
                 )
+            if options.init_from is not None:
+                load_checkpoint(options.init_from, self.agent, resume=False, weights_only=True)
         elif options.checkpoint is not None:
             load_checkpoint(options.checkpoint, self.agent, resume=False)
         if options.mode != "train" and self.log_path.exists():

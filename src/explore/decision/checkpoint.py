@@ -117,12 +117,18 @@ def _differences(saved: Any, current: Any, prefix: str = "") -> list[str]:
 MODEL_CONFIG_KEYS = ("network", "grid", "state", "actions")
 
 
-def load_checkpoint(path: Path | str, agent: D3QNAgent, resume: bool = True) -> dict[str, Any]:
+def load_checkpoint(
+    path: Path | str, agent: D3QNAgent, resume: bool = True, weights_only: bool = False
+) -> dict[str, Any]:
     """Restore agent from path; CheckpointError (naming the file) if unreadable or mismatched.
 
     resume=True (continuing training) requires the whole configuration to match; False
     (evaluating, deploying) only what fixes the model's input and output (MODEL_CONFIG_KEYS),
-    so a trained agent can be scored under other rewards and episode rules."""
+    so a trained agent can be scored under other rewards and episode rules. weights_only
+    (with resume=False): only the online network, copied into the target too, so a new run
+    starts from trained weights with its own replay, counters and RNG (a warm start)."""
+    if weights_only and resume:
+        raise ValueError("weights_only loads a warm start, not a run to resume")
     path = Path(path)
     try:
         payload = torch.load(path, weights_only=True)
@@ -147,7 +153,7 @@ def load_checkpoint(path: Path | str, agent: D3QNAgent, resume: bool = True) -> 
     if diffs:
         raise CheckpointError(f"{path}: checkpoint does not match this agent: " + "; ".join(diffs))
     try:
-        if policy_only:
+        if policy_only or weights_only:
             agent.online.load_state_dict(state["online"])
             agent.target.load_state_dict(state["online"])
         else:

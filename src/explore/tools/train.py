@@ -56,6 +56,12 @@ def build_parser() -> argparse.ArgumentParser:
         "--resume", nargs="?", const=True, default=False, type=_bool, help="continue run_dir"
     )
     p.add_argument("--checkpoint", type=_path, help="eval: the trained checkpoint")
+    p.add_argument(
+        "--init_from",
+        type=_path,
+        help="core, new run: start from this checkpoint's network weights (a warm start; "
+        "its network unless --network is given)",
+    )
     p.add_argument("--agent_config", type=Path, default=config.CONFIG_DIR / "agent.yaml")
     p.add_argument("--reward", default="", help="entropy | known_points (default: agent.yaml)")
     p.add_argument("--network", default="", help="thesis_cnn | resnet | qmap (default: agent.yaml)")
@@ -75,7 +81,12 @@ def run_core(args: argparse.Namespace) -> int:
     from explore.env import CoreBackend, WorldSetBackend
     from explore.training import Run, RunOptions
 
-    overrides = {"network": args.network} if args.network else {}
+    network = args.network
+    if not network and args.init_from is not None:
+        from explore.decision import checkpoint_network
+
+        network = checkpoint_network(args.init_from)
+    overrides = {"network": network} if network else {}
     if args.reward:
         overrides["reward.kind"] = args.reward
     cfg = load_agent_config(args.agent_config, **overrides)
@@ -99,6 +110,7 @@ def run_core(args: argparse.Namespace) -> int:
         episodes=args.episodes,
         resume=args.resume,
         checkpoint=args.checkpoint,
+        init_from=args.init_from,
         checkpoint_every=args.checkpoint_every,
         render_every=args.render_every,
         seed=args.seed,
@@ -116,6 +128,9 @@ def run_core(args: argparse.Namespace) -> int:
 
 
 def run_ros(args: argparse.Namespace) -> int:
+    if args.init_from is not None:
+        print("train: --init_from is for --backend core", file=sys.stderr)
+        return 2
     launch_args = {
         "world_yaml": config.resolve_world(args.world).resolve(),
         "mode": args.mode,

@@ -32,29 +32,6 @@ PointScan PreprocessScan(const LaserScan& scan, const Pose2& sensor_in_base,
   return out;
 }
 
-namespace {
-
-// The mean point of each run of equal cells in sorted keys, in key order.
-template <typename Key, typename CellOf, typename IndexOf>
-std::vector<Eigen::Vector2f> MeansPerCell(const std::vector<Key>& sorted, CellOf cell_of,
-                                          IndexOf index_of,
-                                          const std::vector<Eigen::Vector2f>& points_m) {
-  std::vector<Eigen::Vector2f> out;
-  for (size_t i = 0; i < sorted.size();) {
-    const uint64_t cell = cell_of(sorted[i]);
-    Eigen::Vector2d sum = Eigen::Vector2d::Zero();
-    size_t j = i;
-    for (; j < sorted.size() && cell_of(sorted[j]) == cell; ++j) {
-      sum += points_m[index_of(sorted[j])].template cast<double>();
-    }
-    out.push_back((sum / static_cast<double>(j - i)).cast<float>());
-    i = j;
-  }
-  return out;
-}
-
-}  // namespace
-
 std::vector<Eigen::Vector2f> VoxelFilter(const std::vector<Eigen::Vector2f>& points_m,
                                          double cell_size_m) {
   if (cell_size_m <= 0.0 || points_m.empty()) return points_m;
@@ -66,27 +43,33 @@ std::vector<Eigen::Vector2f> VoxelFilter(const std::vector<Eigen::Vector2f>& poi
     };
     return (index(p.y() * inv) << 21) | index(p.x() * inv);
   };
-  constexpr int kIndexBits = 22;
-  if (points_m.size() < (size_t{1} << kIndexBits)) {
-    // One integer per point, the cell above its index: a plain integer sort groups the cells in
-    // (y, x) order with each cell's points in input order (twice as fast as sorting pairs).
-    std::vector<uint64_t> keys(points_m.size());
-    for (size_t i = 0; i < points_m.size(); ++i) {
-      keys[i] = (cell_key(points_m[i]) << kIndexBits) | i;
+  // An open-addressing table from cell key to the cell's slot: one pass, no sort (the local
+  // map's 50k points per keyframe made the sort the matcher's largest cost after scoring).
+  size_t capacity = 16;
+  while (capacity < 2 * points_m.size()) capacity *= 2;
+  const int shift = 64 - __builtin_ctzll(capacity);
+  std::vector<uint64_t> table(capacity, 0);  // key + 1; 0 = empty
+  std::vector<uint32_t> slot_of(capacity);
+  std::vector<Eigen::Vector2d> sums;
+  std::vector<uint32_t> counts;
+  for (const Eigen::Vector2f& p : points_m) {
+    const uint64_t key = cell_key(p) + 1;
+    size_t h = static_cast<size_t>((key * 0x9E3779B97F4A7C15ull) >> shift);
+    while (table[h] != 0 && table[h] != key) h = (h + 1) & (capacity - 1);
+    if (table[h] == 0) {
+      table[h] = key;
+      slot_of[h] = static_cast<uint32_t>(sums.size());
+      sums.push_back(Eigen::Vector2d::Zero());
+      counts.push_back(0);
     }
-    std::sort(keys.begin(), keys.end());
-    const uint64_t mask = (uint64_t{1} << kIndexBits) - 1;
-    return MeansPerCell(
-        keys, [](uint64_t k) { return k >> kIndexBits; }, [mask](uint64_t k) { return k & mask; },
-        points_m);
+    sums[slot_of[h]] += p.cast<double>();
+    ++counts[slot_of[h]];
   }
-  std::vector<std::pair<uint64_t, size_t>> keyed(points_m.size());
-  for (size_t i = 0; i < points_m.size(); ++i) keyed[i] = {cell_key(points_m[i]), i};
-  std::sort(keyed.begin(), keyed.end());
-  using Keyed = std::pair<uint64_t, size_t>;
-  return MeansPerCell(
-      keyed, [](const Keyed& k) { return k.first; }, [](const Keyed& k) { return k.second; },
-      points_m);
+  std::vector<Eigen::Vector2f> out(sums.size());
+  for (size_t i = 0; i < sums.size(); ++i) {
+    out[i] = (sums[i] / static_cast<double>(counts[i])).cast<float>();
+  }
+  return out;
 }
 
 std::vector<Eigen::Vector2f> TransformPoints(const std::vector<Eigen::Vector2f>& points_m,

@@ -9,32 +9,40 @@
 #include <ceres/ceres.h>
 #include <ceres/cubic_interpolation.h>
 
+#include "explore/slam/field_cost.hpp"
 #include "explore/slam/likelihood_grid.hpp"
 #include "explore/slam/scan.hpp"
 
 namespace explore::slam {
 namespace {
 
-/// Sums of grid values of the points rotated by yaw and shifted by centre + (i, j) cells, for
-/// every i, j in [-half, half]: the lookup table of one candidate angle, slid over the window.
-/// scores has (2 half + 1)^2 entries, index (j + half) * (2 half + 1) + (i + half).
-void ScoreWindow(const LikelihoodGrid& grid, const std::vector<Eigen::Vector2f>& points,
-                 double yaw, const Eigen::Vector2d& centre, int half, std::vector<int>* scores) {
-  const int side = 2 * half + 1;
-  scores->assign(static_cast<size_t>(side) * side, 0);
+// ScoreWindow for a window of kSide cells (kSide 0: any, 2 half + 1). A compile-time side
+// lets the compiler unroll and vectorise the rows of the usual 5-, 7- and 9-cell windows.
+template <int kSide>
+void ScoreWindowOf(const LikelihoodGrid& grid, const std::vector<Eigen::Vector2f>& points,
+                   double yaw, const Eigen::Vector2d& centre, int half, int* out) {
+  const int side = kSide > 0 ? kSide : 2 * half + 1;
   const double c = std::cos(yaw), s = std::sin(yaw);
   const double inv = 1.0 / grid.resolution_m();
   const int w = grid.width(), h = grid.height();
   const uint8_t* cells = grid.cells().data();
-  int* out = scores->data();
   for (const Eigen::Vector2f& p : points) {
     const double x = c * p.x() - s * p.y() + centre.x();
     const double y = s * p.x() + c * p.y() + centre.y();
     const int cx = static_cast<int>(std::floor((x - grid.origin_m().x()) * inv));
     const int cy = static_cast<int>(std::floor((y - grid.origin_m().y()) * inv));
     if (cx + half < 0 || cy + half < 0 || cx - half >= w || cy - half >= h) continue;
+    // Near the grid's edge only the part of the window inside it counts.
     const int i0 = std::max(-half, -cx), i1 = std::min(half, w - 1 - cx);
     const int j0 = std::max(-half, -cy), j1 = std::min(half, h - 1 - cy);
+    if (i1 - i0 + 1 == side && j1 - j0 + 1 == side) {
+      const uint8_t* row = cells + static_cast<size_t>(cy - half) * w + (cx - half);
+      for (int j = 0; j < side; ++j, row += w) {
+        int* dst = out + j * side;
+        for (int i = 0; i < side; ++i) dst[i] += row[i];
+      }
+      continue;
+    }
     for (int j = j0; j <= j1; ++j) {
       const uint8_t* row = cells + static_cast<size_t>(cy + j) * w + cx;
       int* dst = out + (j + half) * side + half;
@@ -43,35 +51,27 @@ void ScoreWindow(const LikelihoodGrid& grid, const std::vector<Eigen::Vector2f>&
   }
 }
 
+/// Sums of grid values of the points rotated by yaw and shifted by centre + (i, j) cells, for
+/// every i, j in [-half, half]: the lookup table of one candidate angle, slid over the window.
+/// scores has (2 half + 1)^2 entries, index (j + half) * (2 half + 1) + (i + half).
+void ScoreWindow(const LikelihoodGrid& grid, const std::vector<Eigen::Vector2f>& points,
+                 double yaw, const Eigen::Vector2d& centre, int half, std::vector<int>* scores) {
+  const int side = 2 * half + 1;
+  scores->assign(static_cast<size_t>(side) * side, 0);
+  int* out = scores->data();
+  switch (side) {
+    case 1: return ScoreWindowOf<1>(grid, points, yaw, centre, half, out);
+    case 5: return ScoreWindowOf<5>(grid, points, yaw, centre, half, out);
+    case 7: return ScoreWindowOf<7>(grid, points, yaw, centre, half, out);
+    case 9: return ScoreWindowOf<9>(grid, points, yaw, centre, half, out);
+    default: return ScoreWindowOf<0>(grid, points, yaw, centre, half, out);
+  }
+}
+
 struct Candidate {
   double score;  // penalised response
   double response;
   double x, y, yaw;
-};
-
-// Mismatch of the scan on the bicubic-interpolated grid, one residual per point.
-struct FieldCost {
-  using Interpolator = ceres::BiCubicInterpolator<ceres::Grid2D<uint8_t, 1>>;
-  const Interpolator* interpolator;
-  const std::vector<Eigen::Vector2f>* points;
-  double origin_x, origin_y, inv_resolution, weight;
-
-  template <typename T>
-  bool operator()(const T* pose, T* residual) const {
-    const T c = ceres::cos(pose[2]), s = ceres::sin(pose[2]);
-    for (size_t i = 0; i < points->size(); ++i) {
-      const Eigen::Vector2f& p = (*points)[i];
-      const T x = c * T(p.x()) - s * T(p.y()) + pose[0];
-      const T y = s * T(p.x()) + c * T(p.y()) + pose[1];
-      // Sample (row, col) sits at the cell centre.
-      const T col = (x - origin_x) * inv_resolution - 0.5;
-      const T row = (y - origin_y) * inv_resolution - 0.5;
-      T v;
-      interpolator->Evaluate(row, col, &v);
-      residual[i] = weight * (1.0 - v / double(LikelihoodGrid::kMaxValue));
-    }
-    return true;
-  }
 };
 
 struct PriorCost {
@@ -93,10 +93,8 @@ Pose2 Refine(const LikelihoodGrid& grid, const std::vector<Eigen::Vector2f>& poi
   ceres::Problem::Options problem_options;
   ceres::Problem problem(problem_options);
   const double weight = 1.0 / std::sqrt(static_cast<double>(points.size()));
-  auto* field = new ceres::AutoDiffCostFunction<FieldCost, ceres::DYNAMIC, 3>(
-      new FieldCost{&interpolator, &points, grid.origin_m().x(), grid.origin_m().y(),
-                    1.0 / grid.resolution_m(), weight},
-      static_cast<int>(points.size()));
+  auto* field = new FieldCost(&interpolator, &points, grid.origin_m().x(), grid.origin_m().y(),
+                              1.0 / grid.resolution_m(), weight);
   problem.AddResidualBlock(field, nullptr, pose);
   problem.AddResidualBlock(new ceres::AutoDiffCostFunction<PriorCost, 3, 3>(new PriorCost{
                                start.x, start.y, start.yaw, o.refine_translation_weight,

@@ -50,7 +50,8 @@ PointScan PreprocessScan(const LaserScan& scan, const Pose2& sensor_in_base,
                          const ScanPreprocessOptions& options);
 
 /// Points merged so that at most one (their mean) remains per square cell of cell_size_m;
-/// the output order is deterministic (by cell). Thins dense returns near the sensor.
+/// the output holds the cells in the order of their first point. Thins dense returns near the
+/// sensor.
 std::vector<Eigen::Vector2f> VoxelFilter(const std::vector<Eigen::Vector2f>& points_m,
                                          double cell_size_m);
 

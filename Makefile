@@ -102,11 +102,12 @@ train-thesis-complex: build
 	$(RECIPE) --world complex --network resnet --start_mode random --steps 20000 \
 	  --run_dir $(ROOT)/runs/thesis_complex
 # The generalist: generated buildings (training seeds), the size-free qmap network warm-started
-# from the shipped complex-map model, ENVS environments (default 2).
+# from the shipped complex-map model, acting among valid goals only (as when deployed), ENVS
+# environments (default 2).
 ENVS ?= 2
 train-generalist: build
 	$(RECIPE) --world gen:0:10000 --init_from $(ROOT)/models/qmap_complex.pt --start_mode random \
-	  --steps 50000 --envs $(ENVS) \
+	  --set actions.mask_invalid=true --steps 50000 --envs $(ENVS) \
 	  --run_dir $(ROOT)/runs/generalist
 
 clean:

@@ -10,6 +10,7 @@ from explore.decision import (
     AgentConfig,
     CheckpointError,
     D3QNAgent,
+    checkpoint_overrides,
     load_checkpoint,
     save_checkpoint,
     save_policy,
@@ -160,3 +161,14 @@ def test_a_warm_start_takes_the_weights_and_nothing_else(tmp_path):
     assert fresh.epsilon == fresh.cfg.learner.epsilon_start
     with pytest.raises(ValueError, match="warm start"):
         load_checkpoint(path, fresh, resume=True, weights_only=True)
+
+
+def test_a_host_acts_with_the_checkpoints_network_and_masking(tmp_path):
+    masked = cfg()
+    masked.actions.mask_invalid = True
+    agent = D3QNAgent(masked, 5, SHAPE)
+    path = save_policy(tmp_path / "p.pt", agent)
+    own = checkpoint_overrides(path)
+    assert own == {"network": masked.network, "actions.mask_invalid": True}
+    # A host whose agent.yaml does not mask still loads it (masking is not the model's meaning).
+    load_checkpoint(path, D3QNAgent(cfg(), 5, SHAPE), resume=False)

@@ -98,8 +98,20 @@ def save_policy(path: Path | str, agent: D3QNAgent, extra: dict[str, Any] | None
 def checkpoint_network(path: Path | str) -> str:
     """The network a checkpoint was made for (its metadata), so a host can build the agent to
     load it; CheckpointError if unreadable."""
+    return str(checkpoint_overrides(path)["network"])
+
+
+def checkpoint_overrides(path: Path | str) -> dict[str, Any]:
+    """What a host must take from a checkpoint to act with it, as load_agent_config overrides:
+    its network, and whether it acts only among valid actions (a model trained with masks
+    never learnt the value of the others). CheckpointError if unreadable."""
     try:
-        return str(json.loads(torch.load(Path(path), weights_only=True)["meta"])["network"])
+        meta = json.loads(torch.load(Path(path), weights_only=True)["meta"])
+        actions = (meta.get("config") or {}).get("actions") or {}
+        return {
+            "network": str(meta["network"]),
+            "actions.mask_invalid": bool(actions.get("mask_invalid", False)),
+        }
     except Exception as e:
         raise CheckpointError(f"{path}: not a readable checkpoint ({type(e).__name__}: {e})") from e
 
@@ -115,6 +127,13 @@ def _differences(saved: Any, current: Any, prefix: str = "") -> list[str]:
 
 # What the network's input and output mean: a checkpoint is usable only where these match.
 MODEL_CONFIG_KEYS = ("network", "grid", "state", "actions")
+
+
+def _model_config(cfg: dict[str, Any]) -> dict[str, Any]:
+    out = {k: cfg.get(k) for k in MODEL_CONFIG_KEYS}
+    if isinstance(out.get("actions"), dict):  # masking is how the host acts, not what Q means
+        out["actions"] = {k: v for k, v in out["actions"].items() if k != "mask_invalid"}
+    return out
 
 
 def load_checkpoint(
@@ -144,8 +163,8 @@ def load_checkpoint(
     now = metadata(agent)
     saved_cfg, now_cfg = meta.get("config") or {}, now["config"]
     if not resume:
-        saved_cfg = {k: saved_cfg.get(k) for k in MODEL_CONFIG_KEYS}
-        now_cfg = {k: now_cfg.get(k) for k in MODEL_CONFIG_KEYS}
+        saved_cfg = _model_config(saved_cfg)
+        now_cfg = _model_config(now_cfg)
     diffs = _differences(
         {k: meta.get(k) for k in ("network", "n_actions", "in_shape")} | {"config": saved_cfg},
         {k: now[k] for k in ("network", "n_actions", "in_shape")} | {"config": now_cfg},

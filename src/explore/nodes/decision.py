@@ -26,7 +26,7 @@ from typing import Any
 import numpy as np
 
 from explore import _core, config
-from explore.decision import checkpoint_network, load_agent_config
+from explore.decision import checkpoint_overrides, load_agent_config
 from explore.decision.config import AGENT_YAML
 from explore.deploy import CompletionOptions
 from explore.exploration import (
@@ -487,9 +487,10 @@ def main(argv: list[str] | None = None, name: str = "explore_decision", **defaul
         if not p["run_dir"]:
             raise ValueError("~run_dir is required")
         overrides = {k: p[k] for k in ("network",) if p[k]}
-        if p["checkpoint"] and not p["network"] and p["mode"] != "train":
-            # Evaluating or deploying: build the network the checkpoint was trained with.
-            overrides["network"] = checkpoint_network(p["checkpoint"])
+        if p["checkpoint"] and p["mode"] != "train":
+            # Evaluating or deploying: the network the checkpoint was trained with, acting as
+            # it learnt to (an explicit ~network still wins).
+            overrides = checkpoint_overrides(p["checkpoint"]) | overrides
         if p["reward"]:
             overrides["reward.kind"] = p["reward"]
         cfg = load_agent_config(p["agent_config"], **overrides)

@@ -88,12 +88,17 @@ def make_policy(name: str, seed: int, checkpoint: Path | None, cfg):
     if name in policies.BASELINES:
         return policies.make_baseline(name, seed)
     if name == "d3qn":
-        from explore.decision import D3QNAgent, checkpoint_network, load_checkpoint, state_shape
+        from explore.decision import D3QNAgent, checkpoint_overrides, load_checkpoint, state_shape
         from explore.exploration import n_actions
 
         if checkpoint is None:
             raise ValueError("--policy d3qn needs --checkpoint")
-        cfg = replace(cfg, network=checkpoint_network(checkpoint))  # the network it was made for
+        own = checkpoint_overrides(checkpoint)  # the network it was made for, how it acts
+        cfg = replace(
+            cfg,
+            network=own["network"],
+            actions=replace(cfg.actions, mask_invalid=own["actions.mask_invalid"]),
+        )
         agent = D3QNAgent(cfg, n_actions(cfg), state_shape(cfg), seed=seed)
         load_checkpoint(checkpoint, agent, resume=False)
         return policies.AgentPolicy(agent)

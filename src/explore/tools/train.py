@@ -23,6 +23,9 @@ import signal
 import subprocess
 import sys
 from pathlib import Path
+from typing import Any
+
+import yaml
 
 from explore import config
 
@@ -35,6 +38,13 @@ def _bool(text: str) -> bool:
 
 def _path(text: str) -> Path | None:
     return Path(text) if text else None  # launch files pass '' for "none"
+
+
+def _setting(text: str) -> tuple[str, Any]:
+    key, sep, value = text.partition("=")
+    if not sep or not key:
+        raise argparse.ArgumentTypeError(f"'{text}' is not KEY=VALUE")
+    return key, yaml.safe_load(value)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -63,6 +73,15 @@ def build_parser() -> argparse.ArgumentParser:
         "its network unless --network is given)",
     )
     p.add_argument("--agent_config", type=Path, default=config.CONFIG_DIR / "agent.yaml")
+    p.add_argument(
+        "--set",
+        action="append",
+        type=_setting,
+        default=[],
+        metavar="KEY=VALUE",
+        help="an agent.yaml value, dotted key, YAML value (e.g. actions.mask_invalid=true); "
+        "repeatable",
+    )
     p.add_argument("--reward", default="", help="entropy | known_points (default: agent.yaml)")
     p.add_argument("--network", default="", help="thesis_cnn | resnet | qmap (default: agent.yaml)")
     p.add_argument("--seed", type=int, default=0)
@@ -77,16 +96,18 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def run_core(args: argparse.Namespace) -> int:
-    from explore.decision import load_agent_config
+    from explore.decision import checkpoint_overrides, load_agent_config
     from explore.env import CoreBackend, WorldSetBackend
     from explore.training import Run, RunOptions
 
-    network = args.network
-    if not network and args.init_from is not None:
-        from explore.decision import checkpoint_network
-
-        network = checkpoint_network(args.init_from)
-    overrides = {"network": network} if network else {}
+    overrides: dict = {}
+    if args.mode == "eval" and args.checkpoint is not None:
+        overrides = checkpoint_overrides(args.checkpoint)  # its network, acting as it learnt to
+    elif args.init_from is not None:
+        overrides["network"] = checkpoint_overrides(args.init_from)["network"]
+    overrides |= dict(args.set)
+    if args.network:
+        overrides["network"] = args.network
     if args.reward:
         overrides["reward.kind"] = args.reward
     cfg = load_agent_config(args.agent_config, **overrides)
@@ -128,8 +149,8 @@ def run_core(args: argparse.Namespace) -> int:
 
 
 def run_ros(args: argparse.Namespace) -> int:
-    if args.init_from is not None:
-        print("train: --init_from is for --backend core", file=sys.stderr)
+    if args.init_from is not None or args.set:
+        print("train: --init_from and --set are for --backend core", file=sys.stderr)
         return 2
     launch_args = {
         "world_yaml": config.resolve_world(args.world).resolve(),

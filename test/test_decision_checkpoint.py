@@ -172,3 +172,24 @@ def test_a_host_acts_with_the_checkpoints_network_and_masking(tmp_path):
     assert own == {"network": masked.network, "actions.mask_invalid": True}
     # A host whose agent.yaml does not mask still loads it (masking is not the model's meaning).
     load_checkpoint(path, D3QNAgent(cfg(), 5, SHAPE), resume=False)
+
+
+def test_an_agent_policy_masks_by_its_own_config_not_the_hosts():
+    from types import SimpleNamespace
+
+    from explore.policies import AgentPolicy
+
+    masked = cfg()
+    masked.actions.mask_invalid = True
+    only = np.zeros(5, bool)
+    only[3] = True
+    host = cfg()  # the evaluation's agent.yaml: no masks
+    episode = SimpleNamespace(
+        cfg=host,
+        valid_mask=lambda: only,
+        state=lambda: np.zeros(SHAPE, np.uint8),
+        actions=SimpleNamespace(goal=lambda i, pose: (float(i), 0.0, 0.0)),
+        obs=SimpleNamespace(pose=(0.0, 0.0, 0.0)),
+    )
+    for seed in range(5):  # whatever the untrained network prefers
+        assert AgentPolicy(D3QNAgent(masked, 5, SHAPE, seed=seed)).goal(episode)[0] == 3.0

@@ -84,11 +84,19 @@ def test_a_world_set_draws_a_building_per_episode(tmp_path) -> None:
     assert [w.name for w in worlds] == ["gen_20.yaml", "gen_21.yaml", "gen_22.yaml"]
     assert config.resolve_worlds(tmp_path) == list(worlds)  # the folder form
     backend = WorldSetBackend(worlds, seed=1)
-    names = set()
-    for _ in range(5):
-        obs = backend.reset()
-        names.add(backend.world_name)
-        assert obs.map.grid.size > 0 and backend.truth_free_area_m2() > 10.0
+    # The configuration is read once: a run keeps it however the YAML files change meanwhile.
+    reads = []
+    real_load = config.load_env_options
+    config.load_env_options = lambda *a, **k: reads.append(1) or real_load(*a, **k)
+    try:
+        names = set()
+        for _ in range(5):
+            obs = backend.reset()
+            names.add(backend.world_name)
+            assert obs.map.grid.size > 0 and backend.truth_free_area_m2() > 10.0
+    finally:
+        config.load_env_options = real_load
     assert len(names) >= 2
+    assert not reads
     with pytest.raises(ValueError, match="gen:FIRST_SEED"):
         config.resolve_worlds("gen:oops")

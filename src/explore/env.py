@@ -66,14 +66,17 @@ class CoreBackend:
             raise ValueError(f"start_mode must be one of {sorted(START_MODES)}, not '{start_mode}'")
         self.start_mode = START_MODES[start_mode]
         self.ground_truth = ground_truth
-        self._load(config.resolve_world(world), options)
+        # Read once: a long run keeps the configuration it started with, whatever happens to
+        # the YAML files meanwhile.
+        self.options = options if options is not None else config.load_env_options()
+        self._load(config.resolve_world(world))
         self._seed: int | None = seed
         self._truth_area: float | None = None
 
-    def _load(self, path: Path, options: _core.ExploreEnvOptions | None = None) -> None:
+    def _load(self, path: Path) -> None:
         self.world = _core.load_world(str(path))
         self.world_name = path.stem
-        self.env = _core.ExploreEnv(self.world, options or config.load_env_options())
+        self.env = _core.ExploreEnv(self.world, self.options)
 
     def reseed(self, seed: int) -> None:
         """Reseed the simulator (noise, random starts) at the next reset."""
@@ -129,7 +132,6 @@ class WorldSetBackend(CoreBackend):
             raise ValueError("WorldSetBackend: no worlds")
         self.worlds = worlds
         self.rng = np.random.default_rng(seed)
-        self.options = options
         self._episode_seed = seed
         super().__init__(self._draw(), start_mode, seed, True, options)
 
@@ -138,7 +140,7 @@ class WorldSetBackend(CoreBackend):
 
     def reset(self) -> Observation:
         if len(self.worlds) > 1:
-            self._load(self._draw(), self.options)
+            self._load(self._draw())
             # A fresh environment starts unseeded: give each episode its own simulator seed.
             self._episode_seed += 1
             self.reseed(self._episode_seed)

@@ -161,7 +161,8 @@ class RandomValidPolicy:
 
 
 class AgentPolicy:
-    """A trained agent, greedy (masking invalid actions only if its config says so)."""
+    """A trained agent, greedy (masking invalid actions only if its own config says so: a
+    model trained with masks never learnt the value of the others)."""
 
     name = "d3qn"
 
@@ -172,7 +173,7 @@ class AgentPolicy:
         pass
 
     def goal(self, episode: Episode) -> Goal | None:
-        mask = episode.valid_mask() if episode.cfg.actions.mask_invalid else None
+        mask = episode.valid_mask() if self.agent.cfg.actions.mask_invalid else None
         action = self.agent.act(episode.state(), mask, greedy=True)
         return episode.actions.goal(action, episode.obs.pose)
 

@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstring>
+#include <tuple>
 
 namespace explore::nav {
 namespace {
@@ -22,6 +23,19 @@ inline float Octile(int dx, int dy) {
   dx = std::abs(dx);
   dy = std::abs(dy);
   return dx > dy ? dx + (kSqrt2 - 1.0f) * dy : dy + (kSqrt2 - 1.0f) * dx;
+}
+
+// True when every cell after the first on the straight segment between the two cells is
+// traversable.
+bool InSight(const Costmap& costmap, int x0, int y0, int x1, int y1) {
+  const int n = std::max(std::abs(x1 - x0), std::abs(y1 - y0));
+  for (int k = 1; k <= n; ++k) {
+    const double t = static_cast<double>(k) / n;
+    const int x = static_cast<int>(std::lround(x0 + t * (x1 - x0)));
+    const int y = static_cast<int>(std::lround(y0 + t * (y1 - y0)));
+    if (!costmap.Traversable(x, y)) return false;
+  }
+  return true;
 }
 
 }  // namespace
@@ -56,20 +70,24 @@ PlanResult AStarPlanner::Plan(const Costmap& costmap, const Eigen::Vector2d& sta
 }
 
 std::vector<int> AStarPlanner::TraversableNear(const Costmap& costmap, int cx, int cy,
-                                               double radius_m) const {
+                                               double radius_m, double clearance_m) const {
   const int r = static_cast<int>(std::floor(radius_m / costmap.resolution_m()));
-  std::vector<std::pair<int, int>> cells;  // (squared distance, padded index)
+  std::vector<std::tuple<bool, int, int>> cells;  // (not clear, squared distance, padded index)
   for (int dy = -r; dy <= r; ++dy) {
     for (int dx = -r; dx <= r; ++dx) {
       const int d2 = dx * dx + dy * dy;
       if (d2 > r * r || !costmap.Traversable(cx + dx, cy + dy)) continue;
-      cells.emplace_back(d2, costmap.Index(cx + dx, cy + dy));
+      // A clear cell counts only in sight of the requested one: a goal at a wall should move
+      // off the wall, not to the room behind it.
+      const bool clear = costmap.distance_m(cx + dx, cy + dy) >= clearance_m &&
+                         (clearance_m <= 0.0 || InSight(costmap, cx, cy, cx + dx, cy + dy));
+      cells.emplace_back(!clear, d2, costmap.Index(cx + dx, cy + dy));
     }
   }
   std::sort(cells.begin(), cells.end());
   std::vector<int> out;
   out.reserve(cells.size());
-  for (const auto& c : cells) out.push_back(c.second);
+  for (const auto& c : cells) out.push_back(std::get<2>(c));
   return out;
 }
 
@@ -94,14 +112,17 @@ PlanResult AStarPlanner::PlanCells(const Costmap& costmap, Eigen::Vector2i start
     s = near.front();
     result.start_moved = true;
   }
-  std::vector<int> goals{costmap.Index(goal.x(), goal.y())};
-  if (!costmap.Traversable(goal.x(), goal.y())) {
-    goals = TraversableNear(costmap, goal.x(), goal.y(), options_.goal_tolerance_m);
+  const int requested = costmap.Index(goal.x(), goal.y());
+  std::vector<int> goals{requested};
+  if (!costmap.Traversable(goal.x(), goal.y()) ||
+      costmap.distance_m(goal.x(), goal.y()) < options_.goal_clearance_m) {
+    goals = TraversableNear(costmap, goal.x(), goal.y(), options_.goal_tolerance_m,
+                            options_.goal_clearance_m);
     if (goals.empty()) {
       result.status = PlanStatus::kGoalBlocked;
       return result;
     }
-    result.goal_moved = true;
+    result.goal_moved = goals.front() != requested;
   }
   if (Search(costmap, s, goals.front(), &result)) {
     Extract(costmap, goals.front(), &result);
@@ -113,6 +134,7 @@ PlanResult AStarPlanner::PlanCells(const Costmap& costmap, Eigen::Vector2i start
   for (size_t k = 1; k < goals.size(); ++k) {
     if (Closed(goals[k])) {
       Extract(costmap, goals[k], &result);
+      result.goal_moved = goals[k] != requested;
       return result;
     }
   }

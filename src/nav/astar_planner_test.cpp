@@ -137,6 +137,43 @@ TEST(AStar, TypedOutcomes) {
   EXPECT_EQ(limited.PlanCells(c, {0, 0}, {199, 23}).status, PlanStatus::kTimedOut);
 }
 
+TEST(AStar, GoalsAtAWallMoveOffItInSight) {
+  CostmapOptions wide = Bare();
+  wide.inflation_radius_m = 3.0;  // the distance field reaches this far (then it is capped)
+  Costmap c(wide);
+  // 1 m cells; the wall is column 3, the right-hand room behind it.
+  c.SetMap(FromRows({
+      "...#...",
+      "...#...",
+      "...#...",
+      "...#...",
+      "...#...",
+  }));
+  AStarOptions o;
+  o.goal_tolerance_m = 2.5;
+  o.goal_clearance_m = 2.0;  // distance to the wall's cells
+  AStarPlanner planner(o);
+  // (2, 2) is 1 m from the wall: it moves to (1, 2), 2 m from it, in sight, and not to the
+  // equally near (5, 2) behind the wall.
+  const PlanResult moved = planner.PlanCells(c, {0, 0}, {2, 2});
+  ASSERT_TRUE(moved.ok()) << ToString(moved.status);
+  EXPECT_TRUE(moved.goal_moved);
+  EXPECT_EQ(moved.cells.back(), Eigen::Vector2i(1, 2));
+  // A clear goal stays.
+  const PlanResult kept = planner.PlanCells(c, {0, 0}, {1, 4});
+  ASSERT_TRUE(kept.ok());
+  EXPECT_FALSE(kept.goal_moved);
+  EXPECT_EQ(kept.cells.back(), Eigen::Vector2i(1, 4));
+  // Nothing clear enough within the tolerance: the goal itself, unmoved.
+  AStarOptions strict = o;
+  strict.goal_clearance_m = 5.0;
+  AStarPlanner planner5(strict);
+  const PlanResult unmoved = planner5.PlanCells(c, {0, 0}, {2, 2});
+  ASSERT_TRUE(unmoved.ok());
+  EXPECT_FALSE(unmoved.goal_moved);
+  EXPECT_EQ(unmoved.cells.back(), Eigen::Vector2i(2, 2));
+}
+
 TEST(AStar, UnknownSpaceIsPlannedThroughWhenAllowed) {
   const grid::GridMap m = FromRows({"..???.."});
   CostmapOptions o = Bare();

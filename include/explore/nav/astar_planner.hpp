@@ -29,6 +29,12 @@ struct AStarOptions {
   double cost_factor = 3.0;           ///< step cost = length * (1 + cost_factor * cost / 252)
   double start_escape_radius_m = 0.5; ///< search this far for a free cell when the start is blocked
   double goal_tolerance_m = 0.5;      ///< move a blocked goal to a reachable cell this close
+  /// A goal cell nearer than this to an obstacle (cell centre to obstacle cell, metres) moves,
+  /// like a blocked one, to the nearest reachable cell that is this clear, within
+  /// goal_tolerance_m; if none is, to the nearest reachable one (the goal itself if it is).
+  /// 0 = only goals in collision move. The local planner keeps the footprint its obstacle
+  /// distance from walls, so goals right at a wall are places the robot cannot stand.
+  double goal_clearance_m = 0.0;
   int64_t max_expansions = 0;         ///< 0 = no limit
   double time_budget_s = 1.0;         ///< wall-clock budget, 0 = no limit
 };
@@ -63,8 +69,11 @@ class AStarPlanner {
   /// A* from start to goal (padded indices); true when the goal was reached. On failure the
   /// whole component of the start is closed, each closed cell with its optimal cost.
   bool Search(const Costmap& costmap, int start, int goal, PlanResult* result);
-  /// Traversable cells within radius_m of a cell (padded indices), nearest first.
-  std::vector<int> TraversableNear(const Costmap& costmap, int cx, int cy, double radius_m) const;
+  /// Traversable cells within radius_m of a cell (padded indices), nearest first; with
+  /// clearance_m > 0 the cells at least that far from obstacles come first (nearest first),
+  /// then the others.
+  std::vector<int> TraversableNear(const Costmap& costmap, int cx, int cy, double radius_m,
+                                   double clearance_m = 0.0) const;
   void Extract(const Costmap& costmap, int goal, PlanResult* result) const;
   bool Closed(int i) const { return state_[i] == closed_stamp_; }
 

@@ -170,16 +170,16 @@ def summarize(episodes: list[dict[str, Any]]) -> dict[str, Any]:
     }
 
 
-def core_backends(world: str, n: int, seed: int, start_mode: str = "random"):
+def core_backends(world: str, n: int, seed: int, start_mode: str = "random", options=None):
     from explore.env import CoreBackend
 
     for i in range(n):
-        yield CoreBackend(world, start_mode=start_mode, seed=seed * 1000 + i)
+        yield CoreBackend(world, start_mode=start_mode, seed=seed * 1000 + i, options=options)
 
 
-def evaluate_core(args, world: str, cfg, policy, progress) -> list[dict[str, Any]]:
+def evaluate_core(args, world: str, cfg, policy, progress, options=None) -> list[dict[str, Any]]:
     out = []
-    for backend in core_backends(world, args.episodes, args.seed, args.start_mode):
+    for backend in core_backends(world, args.episodes, args.seed, args.start_mode, options):
         episode = Episode(cfg, backend)
         out.append(run_episode(episode, policy, args.step_limit, args.path_limit_m))
         if args.plots and len(out) == 1:
@@ -375,13 +375,15 @@ def main(argv: list[str] | None = None) -> int:
     except (ValueError, OSError) as e:
         print(f"evaluate: {e}", file=sys.stderr)
         return 2
+    # The simulator, SLAM and navigation options, read once for every episode of the run.
+    options = config.load_env_options() if args.backend == "core" else None
     raw: dict[str, list] = {}
     with tqdm(total=len(worlds) * args.episodes, disable=args.quiet, unit="episode") as bar:
         if args.backend == "ros":
             raw = evaluate_ros(args, worlds, cfg, policy, bar)
         for w in worlds if args.backend == "core" else []:
             bar.set_description(w.stem)
-            raw[w.stem] = evaluate_core(args, str(w), cfg, policy, bar)
+            raw[w.stem] = evaluate_core(args, str(w), cfg, policy, bar, options)
     results = {
         "policy": args.policy,
         "backend": args.backend,

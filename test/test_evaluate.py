@@ -41,3 +41,33 @@ def test_bad_arguments_are_refused_clearly(capsys) -> None:
     assert evaluate.main(["--worlds", "no_such_world", "--quiet"]) == 2
     assert "no world" in capsys.readouterr().err
     assert evaluate.main(["--worlds", "simple", "--policy", "d3qn", "--quiet"]) == 2
+
+
+def test_compare_puts_policies_beside_the_thesis_rows(tmp_path, capsys) -> None:
+    def result(policy: str, rho: float, s: float, eta: float, checkpoint: str = "") -> dict:
+        stat = lambda v: {"mean": v, "var": 0.0}  # noqa: E731
+        world = {
+            "exploration_rate": stat(rho),
+            "path_cost": stat(s),
+            "efficiency": stat(eta),
+            "success_rate": 1.0,
+        }
+        return {"policy": policy, "checkpoint": checkpoint, "per_world": {"complex": world}}
+
+    paths = []
+    for name, r in (
+        ("f", result("frontier", 0.90, 20.0, 1.0)),
+        ("d", result("d3qn", 0.95, 16.0, 1.3, "models/qmap_x.pt")),
+    ):
+        paths.append(tmp_path / f"{name}.json")
+        paths[-1].write_text(json.dumps(r))
+    out = tmp_path / "cmp.md"
+    assert evaluate.main(["--compare", *map(str, paths), "--markdown", str(out)]) == 0
+    text = out.read_text()
+    # Thesis 4.2: D3QN S / boundary S = 16.419 / 14.813 = 1.11, eta 1124.39 / 926.98 = 1.21.
+    assert "| qmap_x | complex | 0.950 (0.0000) | 16.00 (0.00) | 0.80 | 1.300 | 1.30 |" in text
+    assert "rho yes S yes eta yes" in text
+    assert "| frontier | complex | 0.900 (0.0000) | 20.00 (0.00) | 1.00 | 1.000 | 1.00 |" in text
+    assert "rho no S yes eta no" in text
+    assert "| D3QN PER (thesis) | | 0.909 (0.061) | 16.419 | 1.11 | 1124.39 | 1.21 | | |" in text
+    assert "Table 4.1" not in text  # no simple results given

@@ -291,6 +291,81 @@ def markdown(results: dict[str, Any], policy: str, args) -> str:
     return "\n".join(lines) + "\n"
 
 
+def label(results: dict[str, Any]) -> str:
+    """A result's name in comparisons: the checkpoint's file stem for d3qn, else the policy."""
+    ckpt = results.get("checkpoint") or ""
+    return Path(ckpt).stem if results["policy"] == "d3qn" and ckpt else results["policy"]
+
+
+def compare_markdown(all_results: list[dict[str, Any]], baseline: str = "frontier") -> str:
+    """Results of several evaluate runs side by side in the shape of thesis tables 4.1-4.3.
+
+    S and eta are also given relative to the baseline policy's on the same world (S / S_base,
+    eta / eta_base), and the thesis's rows relative to its boundary-based method: the thesis
+    does not state its units, so these ratios are what compares. "vs thesis" marks, per column,
+    whether a policy beats the thesis's D3QN-PER (rho higher, S ratio lower, eta ratio higher)."""
+    base = next((r for r in all_results if r["policy"] == baseline), None)
+    lines = [
+        "# Policies compared (evaluate --compare)",
+        "",
+        "Mean (variance) over episodes. S/base and eta/base: relative to `"
+        + baseline
+        + "` on the same world; for the thesis's rows, relative to its boundary-based method.",
+        "",
+    ]
+    worlds = [w for r in all_results for w in r["per_world"]]
+    worlds = list(dict.fromkeys(worlds))
+    for title, table in THESIS.items():
+        names = table["worlds"]
+        if names is None:
+            named = {w for t in THESIS.values() if t["worlds"] for w in t["worlds"]}
+            names = [w for w in worlds if w not in named]
+        names = [w for w in names if w in worlds]
+        if not names:
+            continue
+        thesis_d3qn, thesis_base = table["D3QN PER (thesis)"], table["boundary based (thesis)"]
+        t_s = thesis_d3qn["S"][0] / thesis_base["S"][0]
+        t_eta = thesis_d3qn["eta"][0] / thesis_base["eta"][0]
+        lines += [
+            f"## Table {title}",
+            "",
+            "| method | world | rho | S | S/base | eta | eta/base | success | vs thesis D3QN |",
+            "|---|---|---|---|---|---|---|---|---|",
+        ]
+        for w in names:
+            b = base["per_world"].get(w) if base else None
+            for r in all_results:
+                if w not in r["per_world"]:
+                    continue
+                m = r["per_world"][w]
+                rho, s_, eta = m["exploration_rate"], m["path_cost"], m["efficiency"]
+                s_ratio = s_["mean"] / b["path_cost"]["mean"] if b else float("nan")
+                e_ratio = eta["mean"] / b["efficiency"]["mean"] if b else float("nan")
+                marks = [
+                    ("rho", rho["mean"] > thesis_d3qn["rho"][0]),
+                    ("S", s_ratio < t_s),
+                    ("eta", e_ratio > t_eta),
+                ]
+                verdict = " ".join(f"{k} {'yes' if ok else 'no'}" for k, ok in marks)
+                lines.append(
+                    f"| {label(r)} | {w} | {rho['mean']:.3f} ({rho['var']:.4f}) | "
+                    f"{s_['mean']:.2f} ({s_['var']:.2f}) | {s_ratio:.2f} | {eta['mean']:.3f} | "
+                    f"{e_ratio:.2f} | {m['success_rate']:.2f} | {verdict} |"
+                )
+        for method, t in (
+            ("D3QN PER (thesis)", thesis_d3qn),
+            ("boundary based (thesis)", thesis_base),
+        ):
+            s_ratio = t["S"][0] / thesis_base["S"][0]
+            e_ratio = t["eta"][0] / thesis_base["eta"][0]
+            lines.append(
+                f"| {method} | | {t['rho'][0]:g} ({t['rho'][1]:g}) | {t['S'][0]:g} | "
+                f"{s_ratio:.2f} | {t['eta'][0]:g} | {e_ratio:.2f} | | |"
+            )
+        lines.append("")
+    return "\n".join(lines) + "\n"
+
+
 def plots(results: dict[str, Any], raw: dict[str, list], out_dir: Path, policy: str) -> None:
     import matplotlib
 
@@ -335,7 +410,15 @@ def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="evaluate", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
-    p.add_argument("--worlds", nargs="+", required=True, help="world names or YAML paths")
+    p.add_argument("--worlds", nargs="+", help="world names or YAML paths")
+    p.add_argument(
+        "--compare",
+        nargs="+",
+        type=Path,
+        metavar="RESULT_JSON",
+        help="instead of evaluating: tabulate earlier --json results side by side (with "
+        "--markdown), the frontier run as the baseline",
+    )
     p.add_argument(
         "--policy", default="frontier", choices=("frontier", "nearest", "random", "d3qn")
     )
@@ -360,7 +443,20 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     from tqdm import tqdm
 
-    args = build_parser().parse_args(argv)
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if args.compare:
+        try:
+            text = compare_markdown([json.loads(p.read_text()) for p in args.compare])
+        except (OSError, ValueError, KeyError) as e:
+            print(f"evaluate: {e}", file=sys.stderr)
+            return 2
+        if args.markdown:
+            args.markdown.write_text(text)
+        print(text)
+        return 0
+    if not args.worlds:
+        parser.error("--worlds is required (unless --compare)")
     try:
         cfg = load_agent_config(args.agent_config)
         cfg = replace(cfg, reward=replace(cfg.reward, end_on_failure=False))
@@ -386,6 +482,7 @@ def main(argv: list[str] | None = None) -> int:
             raw[w.stem] = evaluate_core(args, str(w), cfg, policy, bar, options)
     results = {
         "policy": args.policy,
+        "checkpoint": str(args.checkpoint) if args.checkpoint else "",
         "backend": args.backend,
         "seed": args.seed,
         "per_world": {w: summarize(eps) for w, eps in raw.items()},

@@ -70,7 +70,8 @@ PlanResult AStarPlanner::Plan(const Costmap& costmap, const Eigen::Vector2d& sta
 }
 
 std::vector<int> AStarPlanner::TraversableNear(const Costmap& costmap, int cx, int cy,
-                                               double radius_m, double clearance_m) const {
+                                               double radius_m, double clearance_m,
+                                               bool clear_only) const {
   const int r = static_cast<int>(std::floor(radius_m / costmap.resolution_m()));
   std::vector<std::tuple<bool, int, int>> cells;  // (not clear, squared distance, padded index)
   for (int dy = -r; dy <= r; ++dy) {
@@ -81,6 +82,7 @@ std::vector<int> AStarPlanner::TraversableNear(const Costmap& costmap, int cx, i
       // off the wall, not to the room behind it.
       const bool clear = costmap.distance_m(cx + dx, cy + dy) >= clearance_m &&
                          (clearance_m <= 0.0 || InSight(costmap, cx, cy, cx + dx, cy + dy));
+      if (clear_only && !clear) continue;
       cells.emplace_back(!clear, d2, costmap.Index(cx + dx, cy + dy));
     }
   }
@@ -113,11 +115,13 @@ PlanResult AStarPlanner::PlanCells(const Costmap& costmap, Eigen::Vector2i start
     result.start_moved = true;
   }
   const int requested = costmap.Index(goal.x(), goal.y());
+  const bool goal_blocked = !costmap.Traversable(goal.x(), goal.y());
   std::vector<int> goals{requested};
-  if (!costmap.Traversable(goal.x(), goal.y()) ||
-      costmap.distance_m(goal.x(), goal.y()) < options_.goal_clearance_m) {
+  if (goal_blocked || costmap.distance_m(goal.x(), goal.y()) < options_.goal_clearance_m) {
     goals = TraversableNear(costmap, goal.x(), goal.y(), options_.goal_tolerance_m,
-                            options_.goal_clearance_m);
+                            options_.goal_clearance_m, /*clear_only=*/!goal_blocked);
+    // A free goal that only lacks clearance falls back to itself, never to a cell elsewhere.
+    if (!goal_blocked) goals.push_back(requested);
     if (goals.empty()) {
       result.status = PlanStatus::kGoalBlocked;
       return result;
@@ -138,7 +142,9 @@ PlanResult AStarPlanner::PlanCells(const Costmap& costmap, Eigen::Vector2i start
       return result;
     }
   }
-  result.status = result.goal_moved ? PlanStatus::kGoalBlocked : PlanStatus::kNoPath;
+  // A goal that only lacked clearance was a free cell with no way there.
+  result.goal_moved = false;
+  result.status = goal_blocked ? PlanStatus::kGoalBlocked : PlanStatus::kNoPath;
   return result;
 }
 

@@ -172,6 +172,8 @@ TEST(AStar, GoalsAtAWallMoveOffItInSight) {
   ASSERT_TRUE(unmoved.ok());
   EXPECT_FALSE(unmoved.goal_moved);
   EXPECT_EQ(unmoved.cells.back(), Eigen::Vector2i(2, 2));
+  // A free goal behind the wall that only lacks clearance has no path (it is not blocked).
+  EXPECT_EQ(planner.PlanCells(c, {0, 0}, {4, 2}).status, PlanStatus::kNoPath);
 }
 
 TEST(AStar, UnknownSpaceIsPlannedThroughWhenAllowed) {

@@ -70,10 +70,10 @@ class AStarPlanner {
   /// whole component of the start is closed, each closed cell with its optimal cost.
   bool Search(const Costmap& costmap, int start, int goal, PlanResult* result);
   /// Traversable cells within radius_m of a cell (padded indices), nearest first; with
-  /// clearance_m > 0 the cells at least that far from obstacles come first (nearest first),
-  /// then the others.
+  /// clearance_m > 0 the cells at least that far from obstacles and in sight of the cell come
+  /// first (nearest first), then the others unless clear_only.
   std::vector<int> TraversableNear(const Costmap& costmap, int cx, int cy, double radius_m,
-                                   double clearance_m = 0.0) const;
+                                   double clearance_m = 0.0, bool clear_only = false) const;
   void Extract(const Costmap& costmap, int goal, PlanResult* result) const;
   bool Closed(int i) const { return state_[i] == closed_stamp_; }
 

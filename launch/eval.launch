@@ -5,7 +5,7 @@
          roslaunch explore eval.launch checkpoint:=runs/simple/checkpoint.pt episodes:=20 -->
   <arg name="world" default="simple"/>
   <arg name="world_yaml" default="$(find explore)/worlds/$(arg world).yaml"/>
-  <arg name="checkpoint" default="" doc="the trained checkpoint (.pt); not used by baselines"/>
+  <arg name="checkpoint" default="" doc="the trained checkpoint (.pt; empty: the shipped generalist, models/qmap_generalist.pt); not used by baselines"/>
   <arg name="policy" default="d3qn" doc="d3qn | frontier | nearest | random"/>
   <arg name="agent_config" default="$(find explore)/config/agent.yaml"/>
   <arg name="episodes" default="20"/>

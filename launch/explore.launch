@@ -19,7 +19,7 @@
        doc="robot_state_publisher with our URDF; false when the driver publishes its own tf"/>
   <!-- The exploration policy -->
   <arg name="policy" default="frontier" doc="frontier | d3qn | nearest | random"/>
-  <arg name="checkpoint" default="" doc="d3qn: the trained checkpoint (.pt)"/>
+  <arg name="checkpoint" default="" doc="d3qn: the trained checkpoint (.pt); empty: the shipped generalist, models/qmap_generalist.pt"/>
   <arg name="agent_config" default="$(find explore)/config/agent.yaml"/>
   <arg name="run_dir" default="$(env HOME)/.ros/explore/deploy" doc="log, map files, bags"/>
   <arg name="return_to_start" default="false" doc="drive back to the start pose when done"/>

@@ -16,6 +16,8 @@ from explore import _core
 
 PACKAGE_DIR = Path(__file__).resolve().parents[2]
 CONFIG_DIR = PACKAGE_DIR / "config"
+# The policy d3qn runs when evaluating or deploying without a checkpoint: the shipped generalist.
+SHIPPED_POLICY = PACKAGE_DIR / "models" / "qmap_generalist.pt"
 WORLDS_DIR = PACKAGE_DIR / "worlds"
 
 # Keys of sim.yaml that only the ROS node reads (time, frames, lockstep), not the core.

@@ -487,6 +487,9 @@ def main(argv: list[str] | None = None, name: str = "explore_decision", **defaul
         if not p["run_dir"]:
             raise ValueError("~run_dir is required")
         overrides = {k: p[k] for k in ("network",) if p[k]}
+        if p["policy"] == "d3qn" and p["mode"] != "train" and not p["checkpoint"]:
+            p["checkpoint"] = str(config.SHIPPED_POLICY)
+            rospy.loginfo("%s: no ~checkpoint: the shipped policy %s", name, p["checkpoint"])
         if p["checkpoint"] and p["mode"] != "train":
             # Evaluating or deploying: the network the checkpoint was trained with, acting as
             # it learnt to (an explicit ~network still wins).

@@ -91,8 +91,7 @@ def make_policy(name: str, seed: int, checkpoint: Path | None, cfg):
         from explore.decision import D3QNAgent, checkpoint_overrides, load_checkpoint, state_shape
         from explore.exploration import n_actions
 
-        if checkpoint is None:
-            raise ValueError("--policy d3qn needs --checkpoint")
+        checkpoint = checkpoint or config.SHIPPED_POLICY  # the shipped generalist
         own = checkpoint_overrides(checkpoint)  # the network it was made for, how it acts
         cfg = replace(
             cfg,
@@ -422,7 +421,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--policy", default="frontier", choices=("frontier", "nearest", "random", "d3qn")
     )
-    p.add_argument("--checkpoint", type=Path, help="d3qn: the trained checkpoint")
+    p.add_argument(
+        "--checkpoint",
+        type=Path,
+        help="d3qn: the trained checkpoint (default: the shipped generalist, "
+        "models/qmap_generalist.pt)",
+    )
     p.add_argument("--episodes", type=int, default=20)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--backend", choices=("core", "ros"), default="core")

@@ -71,3 +71,13 @@ def test_compare_puts_policies_beside_the_thesis_rows(tmp_path, capsys) -> None:
     assert "rho no S yes eta no" in text
     assert "| D3QN PER (thesis) | | 0.909 (0.061) | 16.419 | 1.11 | 1124.39 | 1.21 | | |" in text
     assert "Table 4.1" not in text  # no simple results given
+
+
+def test_d3qn_without_a_checkpoint_is_the_shipped_generalist() -> None:
+    from explore import config
+    from explore.decision import load_agent_config
+
+    assert config.SHIPPED_POLICY.exists(), "models/qmap_generalist.pt is part of the repository"
+    policy = evaluate.make_policy("d3qn", 0, None, load_agent_config())
+    assert policy.agent.cfg.network == "qmap"
+    assert policy.agent.cfg.actions.mask_invalid  # trained among valid goals, acts so

@@ -486,7 +486,9 @@ def main(argv: list[str] | None = None) -> int:
             raw[w.stem] = evaluate_core(args, str(w), cfg, policy, bar, options)
     results = {
         "policy": args.policy,
-        "checkpoint": str(args.checkpoint) if args.checkpoint else "",
+        "checkpoint": str(args.checkpoint or config.SHIPPED_POLICY)
+        if args.policy == "d3qn"
+        else "",
         "backend": args.backend,
         "seed": args.seed,
         "per_world": {w: summarize(eps) for w, eps in raw.items()},

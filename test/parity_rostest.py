@@ -38,7 +38,9 @@ class ParityTest(unittest.TestCase):
         params = {k: d for k, (d, _) in PARAMS.items()}
         params |= {"world": str(config.resolve_world("complex")), "seed": 0}
         ros = play(Episode(cfg, RosBackend(params)))
-        core = play(Episode(cfg, CoreBackend("complex", seed=0)))
+        options = config.load_env_options()
+        options.nav.astar.goal_clearance_m = 0.0  # as parity.test sets for explore_nav
+        core = play(Episode(cfg, CoreBackend("complex", seed=0, options=options)))
         for i, (r, c) in enumerate(zip(ros, core, strict=False)):
             print(
                 f"step {i}: ros {r['target']}/{r['outcome']} rho {r['rho']:.3f} "

@@ -40,7 +40,9 @@ def test_frontier_on_simple_writes_the_tables(tmp_path) -> None:
 def test_bad_arguments_are_refused_clearly(capsys) -> None:
     assert evaluate.main(["--worlds", "no_such_world", "--quiet"]) == 2
     assert "no world" in capsys.readouterr().err
-    assert evaluate.main(["--worlds", "simple", "--policy", "d3qn", "--quiet"]) == 2
+    missing = ["--worlds", "simple", "--policy", "d3qn", "--checkpoint", "no_such.pt", "--quiet"]
+    assert evaluate.main(missing) == 2
+    assert "no_such.pt" in capsys.readouterr().err
 
 
 def test_compare_puts_policies_beside_the_thesis_rows(tmp_path, capsys) -> None:

@@ -268,6 +268,10 @@ class RosBackend:
         self.start_xy = (res.pose.x, res.pose.y)
         with self.lock:
             old = self.maps[-1].info.map_load_time if self.maps else None
+        if old is None:
+            # No map seen yet: still only a session that starts after this reset, not one that
+            # was mapping the world before it (the first episode's map, L and rho in parity).
+            old = rospy.Time(0, max(0, rospy.Time.now().to_nsec() - 1))
         # A map of the new SLAM session: explore_slam stamps map_load_time with the session's
         # first scan. Reset again if none comes (a reset that raced a scan), before giving up.
         for attempt in range(3):

@@ -232,6 +232,19 @@ def _render(episode: Episode, path: Path, result: dict[str, Any]) -> None:
     render_episode(path, episode.obs.map, episode.trajectory, episode.goals, title=title)
 
 
+def thesis_tables(worlds: list[str]) -> list[tuple[str, dict[str, Any], list[str]]]:
+    """(title, thesis rows, our worlds) of each thesis table that has worlds among ours: the
+    training maps by name, table 4.3 every other world."""
+    named = {w for t in THESIS.values() if t["worlds"] for w in t["worlds"]}
+    out = []
+    for title, table in THESIS.items():
+        names = table["worlds"] or [w for w in worlds if w not in named]
+        names = [w for w in names if w in worlds]
+        if names:
+            out.append((title, table, names))
+    return out
+
+
 def markdown(results: dict[str, Any], policy: str, args) -> str:
     lines = [
         f"# evaluate: policy `{policy}`, {args.episodes} episodes per world, seed {args.seed}, "
@@ -244,14 +257,7 @@ def markdown(results: dict[str, Any], policy: str, args) -> str:
         "",
     ]
     worlds = list(results["per_world"])
-    for title, table in THESIS.items():
-        names = table["worlds"]
-        if names is None:
-            named = {w for t in THESIS.values() if t["worlds"] for w in t["worlds"]}
-            names = [w for w in worlds if w not in named]
-        names = [w for w in names if w in worlds]
-        if not names:
-            continue
+    for title, table, names in thesis_tables(worlds):
         lines += [
             f"## Table {title}",
             "",
@@ -314,14 +320,7 @@ def compare_markdown(all_results: list[dict[str, Any]], baseline: str = "frontie
     ]
     worlds = [w for r in all_results for w in r["per_world"]]
     worlds = list(dict.fromkeys(worlds))
-    for title, table in THESIS.items():
-        names = table["worlds"]
-        if names is None:
-            named = {w for t in THESIS.values() if t["worlds"] for w in t["worlds"]}
-            names = [w for w in worlds if w not in named]
-        names = [w for w in names if w in worlds]
-        if not names:
-            continue
+    for title, table, names in thesis_tables(worlds):
         thesis_d3qn, thesis_base = table["D3QN PER (thesis)"], table["boundary based (thesis)"]
         t_s = thesis_d3qn["S"][0] / thesis_base["S"][0]
         t_eta = thesis_d3qn["eta"][0] / thesis_base["eta"][0]

@@ -72,12 +72,6 @@ TEST(GridMap, WorldToCellUsesOrigin) {
   EXPECT_EQ(m.CountFree(), 6);
 }
 
-}  // namespace
-}  // namespace explore::grid
-
-namespace explore::grid {
-namespace {
-
 TEST(GridMap, GrowToCoverAddsUnknownOnTheNeededSidesOnly) {
   GridMap m;
   m.width = 4;

@@ -20,7 +20,7 @@ void Evaluate(const FieldCost& cost, const double* pose, std::vector<double>* r,
 }
 
 TEST(FieldCost, LinearRampGivesHandComputedValues) {
-  // v = 10 per column: the cubic interpolation reproduces a linear function exactly.
+  // v = 5 per column: the cubic interpolation reproduces a linear function exactly.
   const int w = 40, h = 40;
   std::vector<uint8_t> cells(w * h);
   for (int y = 0; y < h; ++y) {

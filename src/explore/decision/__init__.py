@@ -31,7 +31,6 @@ from explore.decision.actions import OBSTACLE, TARGET_NAMES, UNKNOWN, VALID, Act
 from explore.decision.agent import D3QNAgent, double_dqn_target, linear_schedule
 from explore.decision.checkpoint import (
     CheckpointError,
-    checkpoint_network,
     checkpoint_overrides,
     load_checkpoint,
     save_checkpoint,
@@ -80,7 +79,6 @@ __all__ = [
     "path_cost",
     "save_checkpoint",
     "save_policy",
-    "checkpoint_network",
     "checkpoint_overrides",
     "state_shape",
     "step_limit",

@@ -95,12 +95,6 @@ def save_policy(path: Path | str, agent: D3QNAgent, extra: dict[str, Any] | None
     return path
 
 
-def checkpoint_network(path: Path | str) -> str:
-    """The network a checkpoint was made for (its metadata), so a host can build the agent to
-    load it; CheckpointError if unreadable."""
-    return str(checkpoint_overrides(path)["network"])
-
-
 def checkpoint_overrides(path: Path | str) -> dict[str, Any]:
     """What a host must take from a checkpoint to act with it, as load_agent_config overrides:
     its network, and whether it acts only among valid actions (a model trained with masks

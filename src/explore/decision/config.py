@@ -178,13 +178,24 @@ def load_agent_config(path: Path | str = AGENT_YAML, **overrides: Any) -> AgentC
         doc = yaml.safe_load(path.read_text()) or {}
     except (OSError, yaml.YAMLError) as e:
         raise ValueError(f"{path}: {e}") from e
+    _set_dotted(doc, overrides)
+    return AgentConfig.from_dict(doc, str(path))
+
+
+def with_overrides(cfg: AgentConfig, overrides: dict[str, Any]) -> AgentConfig:
+    """cfg with dotted-key overrides applied, as load_agent_config applies them to its file."""
+    doc = cfg.to_dict()
+    _set_dotted(doc, overrides)
+    return AgentConfig.from_dict(doc, "overrides")
+
+
+def _set_dotted(doc: dict[str, Any], overrides: dict[str, Any]) -> None:
     for dotted, value in overrides.items():
         node = doc
         *parents, leaf = dotted.split(".")
         for p in parents:
             node = node.setdefault(p, {})
         node[leaf] = value
-    return AgentConfig.from_dict(doc, str(path))
 
 
 def completion_ratio(cfg: AgentConfig, world: str, world_value: float | None = None) -> float:

@@ -89,15 +89,12 @@ def make_policy(name: str, seed: int, checkpoint: Path | None, cfg):
         return policies.make_baseline(name, seed)
     if name == "d3qn":
         from explore.decision import D3QNAgent, checkpoint_overrides, load_checkpoint, state_shape
+        from explore.decision.config import with_overrides
         from explore.exploration import n_actions
 
         checkpoint = checkpoint or config.SHIPPED_POLICY  # the shipped generalist
-        own = checkpoint_overrides(checkpoint)  # the network it was made for, how it acts
-        cfg = replace(
-            cfg,
-            network=own["network"],
-            actions=replace(cfg.actions, mask_invalid=own["actions.mask_invalid"]),
-        )
+        # The network it was made for, acting as it learnt to.
+        cfg = with_overrides(cfg, checkpoint_overrides(checkpoint))
         agent = D3QNAgent(cfg, n_actions(cfg), state_shape(cfg), seed=seed)
         load_checkpoint(checkpoint, agent, resume=False)
         return policies.AgentPolicy(agent)

@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <cstring>
 #include <tuple>
 
 namespace explore::nav {
@@ -11,12 +10,6 @@ namespace {
 
 constexpr float kSqrt2 = 1.41421356237309504880f;
 constexpr double kSqrt2d = 1.41421356237309504880;
-
-inline uint32_t FloatBits(float f) {
-  uint32_t u;
-  std::memcpy(&u, &f, sizeof(u));
-  return u;
-}
 
 // Octile distance: the exact 8-connected length between cells on an empty grid.
 inline float Octile(int dx, int dy) {
@@ -149,16 +142,10 @@ PlanResult AStarPlanner::PlanCells(const Costmap& costmap, Eigen::Vector2i start
 }
 
 namespace {
-// Directions 0..7: +x, -x, +y, -y, then the diagonals (+x+y), (-x+y), (+x-y), (-x-y).
-constexpr int kDx[8] = {1, -1, 0, 0, 1, -1, 1, -1};
-constexpr int kDy[8] = {0, 0, 1, -1, 1, 1, -1, -1};
-
-// Moves out of a cell given the traversability of its 8 neighbours (bit k = direction k): a
-// diagonal needs both cells beside it (no corner cutting).
-inline unsigned LegalMoves(unsigned free) {
-  auto both = [free](int a, int b) { return free >> a & free >> b & 1u; };
-  return free & (0x0fu | both(0, 2) << 4 | both(1, 2) << 5 | both(0, 3) << 6 | both(1, 3) << 7);
-}
+// Buckets of the open list, in cell lengths of f. Narrower buckets hold fewer cells out of order
+// (fewer re-expansions), wider ones cost fewer empty-bucket steps; 0.5 was the fastest on the
+// benchmark grids (+0.4% expansions over an exactly ordered heap).
+constexpr double kBucketWidth = 0.5;
 }  // namespace
 
 bool AStarPlanner::Search(const Costmap& costmap, int start, int goal, PlanResult* result) {
@@ -177,30 +164,44 @@ bool AStarPlanner::Search(const Costmap& costmap, int start, int goal, PlanResul
   }
   const uint16_t closed = closed_stamp_, open = closed_stamp_ - 1;
   const uint8_t* cost = costmap.padded_costs();
+  const uint8_t* moves = costmap.padded_moves();
   uint16_t* state = state_.data();
   double* gs = g_.data();
   uint8_t* parent = parent_.data();
   const int gx = goal % stride, gy = goal / stride;
   int offs[8];
-  for (int k = 0; k < 8; ++k) offs[k] = kDy[k] * stride + kDx[k];
-  // Costs accumulate in double; the heap orders by f rounded to float, which only reorders
-  // near-ties. f never decreases along the search (consistent heuristic), so a radix heap works.
-  auto push = [&](int i, double f) { heap_.push(FloatBits(static_cast<float>(f)), i); };
+  double step[8];
+  for (int k = 0; k < 8; ++k) {
+    offs[k] = kMoveDy[k] * stride + kMoveDx[k];
+    step[k] = k < 4 ? 1.0 : kSqrt2d;
+  }
+  auto h = [&](int x, int y) { return static_cast<double>(Octile(x - gx, y - gy)); };
 
-  heap_.clear();
+  // The open list is a bucket queue, not a heap: cells within one bucket (f within
+  // kBucketWidth) expand in any order, so a cell can close with a cost that a cell of the same
+  // bucket later improves. Such a cell reopens and expands again (label correcting), and the
+  // search ends only when the goal's bucket is empty: f never decreases along an edge
+  // (consistent heuristic), so every cell that could still improve the goal lies in a bucket
+  // no later than the goal's. Costs are therefore exact, as with a heap.
+  // Along an edge f grows by at most the step cost plus the heuristic's change.
+  const double max_f_step = kSqrt2d * step_mult_[Costmap::kMaxNonLethal] + kSqrt2d;
+  const int sx = start % stride, sy = start / stride;
+  queue_.Reset(h(sx, sy), kBucketWidth, max_f_step);
   gs[start] = 0.0;
   parent[start] = 8;
   state[start] = open;
-  push(start, Octile(start % stride - gx, start / stride - gy));
+  queue_.push(h(sx, sy), start);
   const auto t0 = std::chrono::steady_clock::now();
-  int64_t expansions = 0;
-  while (!heap_.empty()) {
-    const int i = heap_.pop();
+  int64_t expansions = 0, goal_bucket = -1;
+  while (!queue_.empty()) {
+    int64_t bucket;
+    const int i = queue_.pop(&bucket);
+    if (goal_bucket >= 0 && bucket > goal_bucket) break;
     if (state[i] == closed) continue;  // a superseded entry
     state[i] = closed;
     if (i == goal) {
-      result->expansions = expansions;
-      return true;
+      goal_bucket = bucket;
+      continue;
     }
     ++expansions;
     const bool over_count = options_.max_expansions > 0 && expansions >= options_.max_expansions;
@@ -217,26 +218,20 @@ bool AStarPlanner::Search(const Costmap& costmap, int start, int goal, PlanResul
     }
     const int y = i / stride, x = i - y * stride;
     const double gi = gs[i];
-    // Traversability of the 8 neighbours as bits, read once; a diagonal step needs both cells
-    // beside it (no corner cutting).
-    unsigned free = 0;
-    for (int k = 0; k < 8; ++k) {
-      free |= static_cast<unsigned>(cost[i + offs[k]] < Costmap::kInscribed) << k;
-    }
-    const unsigned legal = LegalMoves(free);
-    for (int k = 0; k < 8; ++k) {
-      if (!(legal >> k & 1u)) continue;
+    for (unsigned legal = moves[i]; legal != 0; legal &= legal - 1) {
+      const int k = __builtin_ctz(legal);
       const int j = i + offs[k];
-      if (state[j] == closed) continue;
-      const double g = gi + (k < 4 ? 1.0 : kSqrt2d) * step_mult_[cost[j]];
-      if (state[j] == open && g >= gs[j]) continue;
+      const double g = gi + step[k] * step_mult_[cost[j]];
+      // Closed cells are compared too: one closed out of order reopens here.
+      if (state[j] >= open && g >= gs[j]) continue;
       gs[j] = g;
       parent[j] = static_cast<uint8_t>(k);
       state[j] = open;
-      push(j, g + Octile(x + kDx[k] - gx, y + kDy[k] - gy));
+      queue_.push(g + h(x + kMoveDx[k], y + kMoveDy[k]), j);
     }
   }
   result->expansions = expansions;
+  if (goal_bucket >= 0) return true;
   result->status = PlanStatus::kNoPath;
   return false;
 }
@@ -251,9 +246,9 @@ void AStarPlanner::Extract(const Costmap& costmap, int goal, PlanResult* result)
     const uint8_t k = parent_[i];
     if (k == 8) break;
     diagonals += k >= 4;
-    x -= kDx[k];
-    y -= kDy[k];
-    i -= kDy[k] * stride + kDx[k];
+    x -= kMoveDx[k];
+    y -= kMoveDy[k];
+    i -= kMoveDy[k] * stride + kMoveDx[k];
   }
   std::reverse(result->cells.begin(), result->cells.end());
   const size_t n = result->cells.size();

@@ -190,6 +190,27 @@ TEST(AStar, UnknownSpaceIsPlannedThroughWhenAllowed) {
   EXPECT_EQ(planner.PlanCells(blocked, {0, 0}, {6, 0}).status, PlanStatus::kNoPath);
 }
 
+TEST(BucketQueue, LowestBucketFirstLastInFirstOutWithin) {
+  BucketQueue<int> q;
+  q.Reset(10.0, 0.5, 4.0);
+  q.push(11.2, 1);  // bucket 2
+  q.push(10.1, 2);  // bucket 0
+  q.push(10.4, 3);  // bucket 0
+  q.push(13.9, 4);  // bucket 7
+  int64_t b;
+  EXPECT_EQ(q.pop(&b), 3);
+  EXPECT_EQ(b, 0);
+  EXPECT_EQ(q.pop(&b), 2);
+  EXPECT_EQ(q.pop(&b), 1);
+  EXPECT_EQ(b, 2);
+  q.push(10.2, 5);  // below the current bucket (rounding): goes into it
+  EXPECT_EQ(q.pop(&b), 5);
+  EXPECT_EQ(b, 2);
+  EXPECT_EQ(q.pop(&b), 4);
+  EXPECT_EQ(b, 7);
+  EXPECT_TRUE(q.empty());
+}
+
 TEST(AStar, CostEqualsDijkstraOnRandomGrids) {
   std::mt19937 rng(11);
   for (int trial = 0; trial < 30; ++trial) {
@@ -215,7 +236,7 @@ TEST(AStar, CostEqualsDijkstraOnRandomGrids) {
       EXPECT_EQ(r.status, PlanStatus::kNoPath) << trial;
     } else {
       ASSERT_TRUE(r.ok()) << trial;
-      EXPECT_NEAR(r.cost, ref, 1e-3 * ref) << trial;
+      EXPECT_NEAR(r.cost, ref, 1e-9 * ref) << trial;  // exact up to summation order
     }
   }
 }

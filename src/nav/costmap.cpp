@@ -59,6 +59,7 @@ void Costmap::Resize(const grid::GridMap& map) {
   scan_cells_.clear();
   distance_.assign(n, 0.0f);
   padded_.assign(static_cast<size_t>(width_ + 2) * (height_ + 2), kLethal);
+  moves_.assign(padded_.size(), 0);
 }
 
 int64_t Costmap::SetMap(const grid::GridMap& unpadded) {
@@ -183,7 +184,34 @@ int64_t Costmap::Reinflate(int x0, int y0, int x1, int y1) {
       padded_[Index(x, y)] = c;
     }
   }
+  // A cell's moves depend on its 8 neighbours, so the ring around the window changes too.
+  UpdateMoves(x0 - 1, y0 - 1, x1 + 1, y1 + 1);
   return static_cast<int64_t>(x1 - x0) * (y1 - y0);
+}
+
+void Costmap::UpdateMoves(int x0, int y0, int x1, int y1) {
+  x0 = std::max(0, x0);
+  y0 = std::max(0, y0);
+  x1 = std::min(width_, x1);
+  y1 = std::min(height_, y1);
+  const int stride = padded_stride();
+  int offsets[8];
+  for (int k = 0; k < 8; ++k) offsets[k] = kMoveDy[k] * stride + kMoveDx[k];
+  for (int y = y0; y < y1; ++y) {
+    for (int x = x0; x < x1; ++x) {
+      const int i = Index(x, y);
+      unsigned free = 0;
+      for (int k = 0; k < 8; ++k) {
+        free |= static_cast<unsigned>(padded_[i + offsets[k]] < kInscribed) << k;
+      }
+      // Diagonal k >= 4 moves by (kMoveDx[k], kMoveDy[k]) and needs the straight moves along
+      // both: +x is 0 and -x 1, +y is 2 and -y 3.
+      auto beside = [free](int a, int b) { return (free >> a) & (free >> b) & 1u; };
+      const unsigned diagonals =
+          beside(0, 2) << 4 | beside(1, 2) << 5 | beside(0, 3) << 6 | beside(1, 3) << 7;
+      moves_[i] = static_cast<uint8_t>(free & (0x0fu | diagonals));
+    }
+  }
 }
 
 std::vector<int8_t> Costmap::ToOccupancy() const {

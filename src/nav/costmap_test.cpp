@@ -69,10 +69,36 @@ TEST(Costmap, IncrementalUpdatesMatchAFullRebuild) {
       for (int x = 0; x < m.width; ++x) {
         ASSERT_EQ(inc.cost(x, y), full.cost(x, y)) << x << "," << y << " round " << round;
         ASSERT_FLOAT_EQ(inc.distance_m(x, y), full.distance_m(x, y));
+        ASSERT_EQ(inc.padded_moves()[inc.Index(x, y)], full.padded_moves()[full.Index(x, y)])
+            << x << "," << y << " round " << round;
       }
     }
   }
   EXPECT_EQ(inc.SetMap(m), 0);  // nothing changed, nothing recomputed
+}
+
+TEST(Costmap, MovesFollowTheCornerRule) {
+  // 3 x 3 free map, no inflation, one obstacle at (2, 1) (right of the centre).
+  grid::GridMap m = EmptyMap(3, 3, 1.0);
+  m.cells[1 * 3 + 2] = 100;
+  CostmapOptions o;
+  o.inscribed_radius_m = 0.0;
+  o.inflation_radius_m = 0.0;
+  Costmap c(o);
+  c.SetMap(m);
+  auto moves = [&](int x, int y) { return static_cast<unsigned>(c.padded_moves()[c.Index(x, y)]); };
+  // Centre: -x, +y, -y and the diagonals (-x+y), (-x-y); +x is the obstacle, and (+x+y),
+  // (+x-y) would cut its corner.
+  EXPECT_EQ(moves(1, 1), 0b10101110u);
+  // Corner (0, 0): +x and +y (the map edge closes the rest), and (+x+y) with both beside free.
+  EXPECT_EQ(moves(0, 0), 0b00010101u);
+  // (2, 0), below the obstacle: only -x; (-x+y) would cut the obstacle's corner.
+  EXPECT_EQ(moves(2, 0), 0b00000010u);
+  // Freeing the obstacle updates its neighbours' moves too.
+  m.cells[1 * 3 + 2] = 0;
+  c.SetMap(m);
+  EXPECT_EQ(moves(1, 1), 0xffu);
+  EXPECT_EQ(moves(2, 0), 0b00100110u);
 }
 
 TEST(Costmap, DistanceFieldIsExactEuclidean) {

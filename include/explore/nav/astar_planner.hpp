@@ -7,7 +7,7 @@
 
 #include "explore/grid/geometry.hpp"
 #include "explore/nav/costmap.hpp"
-#include "explore/nav/radix_heap.hpp"
+#include "explore/nav/bucket_queue.hpp"
 
 namespace explore::nav {
 
@@ -66,8 +66,9 @@ class AStarPlanner {
   const AStarOptions& options() const { return options_; }
 
  private:
-  /// A* from start to goal (padded indices); true when the goal was reached. On failure the
-  /// whole component of the start is closed, each closed cell with its optimal cost.
+  /// A* from start to goal (padded indices); true when the goal was reached, with its optimal
+  /// cost. On failure the whole component of the start is closed, each cell with its optimal
+  /// cost.
   bool Search(const Costmap& costmap, int start, int goal, PlanResult* result);
   /// Traversable cells within radius_m of a cell (padded indices), nearest first; with
   /// clearance_m > 0 the cells at least that far from obstacles and in sight of the cell come
@@ -85,10 +86,9 @@ class AStarPlanner {
   std::vector<double> g_;        // cost from the start, valid when open or closed
   std::vector<uint8_t> parent_;  // direction index (0..7) of the step into the cell, 8 = start
   uint16_t closed_stamp_ = 1;
-  // Padded cell indices keyed by the float bits of f (monotone for positive floats). No
-  // stale-entry check is needed: a superseded entry has a larger f than the cell's current
-  // one, so it pops after the cell is closed (expansions read the cell's own g).
-  RadixHeap<int32_t> heap_;
+  // Padded cell indices by f, in buckets (see Search for why that stays exact). A superseded
+  // entry pops after its cell is closed and is skipped.
+  BucketQueue<int32_t> queue_;
   double step_mult_[256];
 };
 

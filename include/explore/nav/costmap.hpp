@@ -26,6 +26,11 @@ struct CostmapOptions {
   double unknown_padding_m = 0.0;
 };
 
+/// The 8 grid moves, direction k = (kMoveDx[k], kMoveDy[k]): +x, -x, +y, -y, then the
+/// diagonals (+x+y), (-x+y), (+x-y), (-x-y).
+inline constexpr int kMoveDx[8] = {1, -1, 0, 0, 1, -1, 1, -1};
+inline constexpr int kMoveDy[8] = {0, 0, 1, -1, 1, 1, -1, -1};
+
 /// Cell costs: 0 free, 1..252 inflated, 253 inscribed (collision for the robot centre),
 /// 254 lethal, 255 unknown and not traversable. Also keeps the Euclidean distance from each cell
 /// to the nearest obstacle, in metres, capped at inflation_radius_m + one cell.
@@ -70,6 +75,11 @@ class Costmap {
   /// can read all 8 neighbours of any map cell without bounds checks.
   const uint8_t* padded_costs() const { return padded_.data(); }
   int padded_stride() const { return width_ + 2; }
+  /// Per padded cell, bit k set when the move in direction k (kMoveDx/kMoveDy) out of it is
+  /// legal for the robot centre: the target cell is traversable and, for a diagonal, so are both
+  /// cells beside it (no corner cutting). Kept up to date with the costs, so a planner reads one
+  /// byte per expansion instead of eight costs.
+  const uint8_t* padded_moves() const { return moves_.data(); }
   /// Index into padded_costs() of map cell (cx, cy).
   int Index(int cx, int cy) const { return (cy + 1) * (width_ + 2) + cx + 1; }
 
@@ -80,6 +90,8 @@ class Costmap {
   void Resize(const grid::GridMap& map);
   /// Recomputes distances and costs of the cells in [x0, x1) x [y0, y1).
   int64_t Reinflate(int x0, int y0, int x1, int y1);
+  /// Recomputes padded_moves() of the map cells in [x0, x1) x [y0, y1) (clamped to the map).
+  void UpdateMoves(int x0, int y0, int x1, int y1);
   bool Blocking(size_t i) const { return static_layer_[i] == kLethal || scan_layer_[i] != 0; }
 
   CostmapOptions options_;
@@ -90,6 +102,7 @@ class Costmap {
   std::vector<size_t> scan_cells_;
   std::vector<float> distance_;
   std::vector<uint8_t> padded_;
+  std::vector<uint8_t> moves_;  // padded like padded_; 0 on the border
 };
 
 }  // namespace explore::nav

@@ -111,13 +111,23 @@ int64_t Costmap::SetScanObstacles(const std::vector<Eigen::Vector2d>& points_m) 
   std::sort(cells.begin(), cells.end());
   cells.erase(std::unique(cells.begin(), cells.end()), cells.end());
   if (cells == scan_cells_) return 0;
-  for (size_t i : scan_cells_) {
-    scan_layer_[i] = 0;
-    grow(i);
-  }
-  for (size_t i : cells) {
-    scan_layer_[i] = 1;
-    grow(i);
+  // Only cells entering or leaving the layer whose blocking state flips change distances and
+  // costs; most endpoints fall on walls the static layer already holds. Both lists are sorted.
+  auto flips = [&](size_t i) {
+    if (static_layer_[i] != kLethal) grow(i);
+  };
+  size_t a = 0, b = 0;
+  while (a < scan_cells_.size() || b < cells.size()) {
+    if (b == cells.size() || (a < scan_cells_.size() && scan_cells_[a] < cells[b])) {
+      scan_layer_[scan_cells_[a]] = 0;
+      flips(scan_cells_[a++]);
+    } else if (a == scan_cells_.size() || cells[b] < scan_cells_[a]) {
+      scan_layer_[cells[b]] = 1;
+      flips(cells[b++]);
+    } else {  // in both: unchanged
+      ++a;
+      ++b;
+    }
   }
   scan_cells_ = std::move(cells);
   if (x1 < 0) return 0;

@@ -60,6 +60,28 @@ void Costmap::Resize(const grid::GridMap& map) {
   distance_.assign(n, 0.0f);
   padded_.assign(static_cast<size_t>(width_ + 2) * (height_ + 2), kLethal);
   moves_.assign(padded_.size(), 0);
+  // Distance and cost of every whole-cell squared distance up to the cap, and one entry past
+  // it for everything farther.
+  const float cap = static_cast<float>(options_.inflation_radius_m + resolution_m_);
+  const double k = options_.cost_scaling_factor, inscribed = options_.inscribed_radius_m;
+  const int cap_cells = static_cast<int>(std::ceil(cap / resolution_m_));
+  distance_by_sq_.resize(static_cast<size_t>(cap_cells) * cap_cells + 2);
+  cost_by_sq_.resize(distance_by_sq_.size());
+  for (size_t s = 0; s < distance_by_sq_.size(); ++s) {
+    const float dist =
+        std::min(cap, static_cast<float>(std::sqrt(static_cast<double>(s)) * resolution_m_));
+    distance_by_sq_[s] = dist;
+    if (dist == 0.0f) {
+      cost_by_sq_[s] = kLethal;
+    } else if (dist <= inscribed) {
+      cost_by_sq_[s] = kInscribed;
+    } else if (dist <= options_.inflation_radius_m) {
+      cost_by_sq_[s] =
+          static_cast<uint8_t>(std::lround(kMaxNonLethal * std::exp(-k * (dist - inscribed))));
+    } else {
+      cost_by_sq_[s] = kFree;
+    }
+  }
 }
 
 int64_t Costmap::SetMap(const grid::GridMap& unpadded) {
@@ -167,26 +189,16 @@ int64_t Costmap::Reinflate(int x0, int y0, int x1, int y1) {
     Edt1d(f.data(), ew, d.data(), v.data(), z.data());
     std::copy(d.begin(), d.begin() + ew, row);
   }
-  const float cap = static_cast<float>(options_.inflation_radius_m + resolution_m_);
-  const double k = options_.cost_scaling_factor, inscribed = options_.inscribed_radius_m;
   const int unknown_cost = std::clamp(options_.unknown_cost, 0, static_cast<int>(kMaxNonLethal));
+  const double far_sq = static_cast<double>(distance_by_sq_.size() - 1);
   for (int y = y0; y < y1; ++y) {
     for (int x = x0; x < x1; ++x) {
       const size_t i = static_cast<size_t>(y) * width_ + x;
-      const float dist = std::min(
-          cap, static_cast<float>(std::sqrt(sq[static_cast<size_t>(y - ey0) * ew + x - ex0]) *
-                                  resolution_m_));
-      distance_[i] = dist;
-      uint8_t c;
-      if (dist == 0.0f) {
-        c = kLethal;
-      } else if (dist <= inscribed) {
-        c = kInscribed;
-      } else if (dist <= options_.inflation_radius_m) {
-        c = static_cast<uint8_t>(std::lround(kMaxNonLethal * std::exp(-k * (dist - inscribed))));
-      } else {
-        c = kFree;
-      }
+      // Squared distances are whole cells; beyond the tables everything is capped and free.
+      const size_t s = static_cast<size_t>(
+          std::min(far_sq, sq[static_cast<size_t>(y - ey0) * ew + x - ex0]));
+      distance_[i] = distance_by_sq_[s];
+      uint8_t c = cost_by_sq_[s];
       if (static_layer_[i] == kNoInformation && c < kInscribed) {
         c = options_.unknown_is_traversable ? static_cast<uint8_t>(std::max<int>(c, unknown_cost))
                                             : kNoInformation;

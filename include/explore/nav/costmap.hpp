@@ -103,6 +103,9 @@ class Costmap {
   std::vector<float> distance_;
   std::vector<uint8_t> padded_;
   std::vector<uint8_t> moves_;  // padded like padded_; 0 on the border
+  // By squared distance in cells (0 .. the cap's square + 1): distance in metres and cost.
+  std::vector<float> distance_by_sq_;
+  std::vector<uint8_t> cost_by_sq_;
 };
 
 }  // namespace explore::nav

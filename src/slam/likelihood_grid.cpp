@@ -56,10 +56,22 @@ LikelihoodGrid LikelihoodGrid::MaxPooled(int factor) const {
   g.width_ = (width_ + factor - 1) / factor;
   g.height_ = (height_ + factor - 1) / factor;
   g.cells_.assign(static_cast<size_t>(g.width_) * g.height_, 0);
-  for (int y = 0; y < height_; ++y) {
-    const uint8_t* src = cells_.data() + static_cast<size_t>(y) * width_;
-    uint8_t* dst = g.cells_.data() + static_cast<size_t>(y / factor) * g.width_;
-    for (int x = 0; x < width_; ++x) dst[x / factor] = std::max(dst[x / factor], src[x]);
+  // Rows first (whole rows, which vectorise), then the columns of the pooled row, so no index
+  // is divided per source cell: local maps have about a million cells.
+  std::vector<uint8_t> pooled_rows(width_);
+  for (int yc = 0; yc < g.height_; ++yc) {
+    const int y0 = yc * factor, y1 = std::min(height_, y0 + factor);
+    std::copy_n(cells_.data() + static_cast<size_t>(y0) * width_, width_, pooled_rows.data());
+    for (int y = y0 + 1; y < y1; ++y) {
+      const uint8_t* src = cells_.data() + static_cast<size_t>(y) * width_;
+      for (int x = 0; x < width_; ++x) pooled_rows[x] = std::max(pooled_rows[x], src[x]);
+    }
+    uint8_t* dst = g.cells_.data() + static_cast<size_t>(yc) * g.width_;
+    for (int xc = 0, x = 0; xc < g.width_; ++xc) {
+      uint8_t m = 0;
+      for (const int end = std::min(width_, x + factor); x < end; ++x) m = std::max(m, pooled_rows[x]);
+      dst[xc] = m;
+    }
   }
   return g;
 }

@@ -16,6 +16,13 @@
 namespace explore::slam {
 namespace {
 
+// std::floor for values in int range without SSE4.1's roundsd: the baseline x86-64 build
+// otherwise emulates it in a dozen instructions, per point and candidate angle.
+inline int FloorToInt(double v) {
+  const int i = static_cast<int>(v);  // truncates toward zero
+  return i - (v < i);
+}
+
 // ScoreWindow for a window of kSide cells (kSide 0: any, 2 half + 1). A compile-time side
 // lets the compiler unroll and vectorise the rows of the usual 5-, 7- and 9-cell windows.
 template <int kSide>
@@ -29,8 +36,8 @@ void ScoreWindowOf(const LikelihoodGrid& grid, const std::vector<Eigen::Vector2f
   for (const Eigen::Vector2f& p : points) {
     const double x = c * p.x() - s * p.y() + centre.x();
     const double y = s * p.x() + c * p.y() + centre.y();
-    const int cx = static_cast<int>(std::floor((x - grid.origin_m().x()) * inv));
-    const int cy = static_cast<int>(std::floor((y - grid.origin_m().y()) * inv));
+    const int cx = FloorToInt((x - grid.origin_m().x()) * inv);
+    const int cy = FloorToInt((y - grid.origin_m().y()) * inv);
     if (cx + half < 0 || cy + half < 0 || cx - half >= w || cy - half >= h) continue;
     // Near the grid's edge only the part of the window inside it counts.
     const int i0 = std::max(-half, -cx), i1 = std::min(half, w - 1 - cx);

@@ -191,6 +191,8 @@ int64_t Costmap::Reinflate(int x0, int y0, int x1, int y1) {
   }
   const int unknown_cost = std::clamp(options_.unknown_cost, 0, static_cast<int>(kMaxNonLethal));
   const double far_sq = static_cast<double>(distance_by_sq_.size() - 1);
+  // Cells whose traversability flips: only around them do the legal moves change.
+  int fx0 = x1, fy0 = y1, fx1 = x0 - 1, fy1 = y0 - 1;
   for (int y = y0; y < y1; ++y) {
     for (int x = x0; x < x1; ++x) {
       const size_t i = static_cast<size_t>(y) * width_ + x;
@@ -203,11 +205,18 @@ int64_t Costmap::Reinflate(int x0, int y0, int x1, int y1) {
         c = options_.unknown_is_traversable ? static_cast<uint8_t>(std::max<int>(c, unknown_cost))
                                             : kNoInformation;
       }
-      padded_[Index(x, y)] = c;
+      uint8_t& cell = padded_[Index(x, y)];
+      if ((cell < kInscribed) != (c < kInscribed)) {
+        fx0 = std::min(fx0, x);
+        fy0 = std::min(fy0, y);
+        fx1 = std::max(fx1, x);
+        fy1 = std::max(fy1, y);
+      }
+      cell = c;
     }
   }
-  // A cell's moves depend on its 8 neighbours, so the ring around the window changes too.
-  UpdateMoves(x0 - 1, y0 - 1, x1 + 1, y1 + 1);
+  // A cell's moves depend on its 8 neighbours, so the ring around the flips changes too.
+  if (fx1 >= fx0) UpdateMoves(fx0 - 1, fy0 - 1, fx1 + 2, fy1 + 2);
   return static_cast<int64_t>(x1 - x0) * (y1 - y0);
 }
 

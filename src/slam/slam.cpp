@@ -51,7 +51,8 @@ Slam::Slam(const SlamOptions& options)
       sequential_matcher_(options.sequential_matcher),
       loop_matcher_(options.loop_matcher),
       tracking_matcher_(options.tracking_matcher),
-      graph_(options.pose_graph) {}
+      graph_(options.pose_graph),
+      occupancy_(options.mapper) {}
 
 void Slam::Reset() {
   selector_.Reset();
@@ -64,6 +65,7 @@ void Slam::Reset() {
   has_last_odom_ = false;
   last_reference_ = ScanReference{};
   stats_ = SlamStats{};
+  occupancy_.Reset();
 }
 
 bool Slam::AddScan(double stamp_s, const Pose2& odom_pose, const std::vector<float>& ranges_m,
@@ -354,7 +356,7 @@ grid::GridMap Slam::BuildMap(double resolution_m) const {
   std::vector<const PointScan*> scans;
   scans.reserve(keyframes_.size());
   for (const Keyframe& k : keyframes_) scans.push_back(&k.scan);
-  return BuildOccupancyGrid(KeyframePoses(), scans, resolution_m, options_.mapper);
+  return occupancy_.Build(KeyframePoses(), scans, resolution_m);
 }
 
 }  // namespace explore::slam

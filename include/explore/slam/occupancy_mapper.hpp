@@ -1,6 +1,7 @@
 #pragma once
 // Occupancy grid from optimised keyframes by log-odds ray casting.
 
+#include <cstdint>
 #include <vector>
 
 #include "explore/grid/geometry.hpp"
@@ -30,5 +31,40 @@ struct OccupancyMapperOptions {
 grid::GridMap BuildOccupancyGrid(const std::vector<Pose2>& poses,
                                  const std::vector<const PointScan*>& scans, double resolution_m,
                                  const OccupancyMapperOptions& options);
+
+/// BuildOccupancyGrid for a growing list of keyframes, incrementally: while the keyframes it has
+/// traced keep their poses (no optimisation moved them) and the resolution stays, only the new
+/// ones are traced into the kept log-odds; otherwise it starts over. Rays are traced in the same
+/// order either way, so the grid equals BuildOccupancyGrid's cell for cell. Cells are indexed on
+/// the world lattice floor(x / resolution_m), so a grid that grows keeps its cells.
+class OccupancyMapper {
+ public:
+  explicit OccupancyMapper(OccupancyMapperOptions options = {}) : options_(options) {}
+
+  /// The grid of all scans (poses[k] for scans[k]).
+  grid::GridMap Build(const std::vector<Pose2>& poses, const std::vector<const PointScan*>& scans,
+                      double resolution_m);
+  /// Forgets the kept log-odds.
+  void Reset();
+  /// How many Builds started over (for tests and statistics).
+  int64_t rebuilds() const { return rebuilds_; }
+
+ private:
+  /// Traces one scan from its pose into the kept log-odds, growing them to cover it.
+  void Trace(const Pose2& pose, const PointScan& scan);
+  /// Makes the kept arrays cover lattice cells [x0, x1] x [y0, y1], keeping their contents.
+  void Cover(int x0, int y0, int x1, int y1);
+
+  OccupancyMapperOptions options_;
+  double resolution_m_ = 0.0;
+  std::vector<Pose2> traced_;  // poses of the scans traced so far, in order
+  // Kept log-odds and observed flags over lattice cells [x0_, x0_ + w_) x [y0_, y0_ + h_).
+  int x0_ = 0, y0_ = 0, w_ = 0, h_ = 0;
+  std::vector<float> log_odds_;
+  std::vector<uint8_t> seen_;
+  // Extent of the beams traced so far (origins and ends), metres: sizes the grid.
+  double lo_x_ = 0.0, lo_y_ = 0.0, hi_x_ = 0.0, hi_y_ = 0.0;
+  int64_t rebuilds_ = 0;
+};
 
 }  // namespace explore::slam

@@ -136,7 +136,8 @@ class Slam {
   const SlamStats& stats() const { return stats_; }
   const SlamOptions& options() const { return options_; }
 
-  /// Occupancy grid of all keyframes at their optimised poses (resolution in metres).
+  /// Occupancy grid of all keyframes at their optimised poses (resolution in metres); between
+  /// optimisations only the keyframes added since the last call are ray cast.
   grid::GridMap BuildMap(double resolution_m) const;
 
  private:
@@ -170,6 +171,8 @@ class Slam {
   bool has_last_odom_ = false;
   ScanReference last_reference_;
   SlamStats stats_;
+  // The map's kept log-odds: a cache, so BuildMap stays const.
+  mutable OccupancyMapper occupancy_;
 };
 
 }  // namespace explore::slam

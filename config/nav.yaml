@@ -11,6 +11,7 @@ collision_abort_s: 3.0     # abort "blocked" after the local plan is in collisio
 abort_on_bumper: true      # abort "collision" when /bumper reports contact
 costmap_publish_period_s: 1.0  # ~costmap publishing period [s]
 use_scan_obstacles: true   # mark the live scan's endpoints as obstacles (dynamic obstacles)
+obstacle_range_m: 3.0      # ... only those this close to the laser (costmap_2d obstacle_range; the map holds far walls, TEB looks horizon_m ahead) [m] (0, inf)
 goal_beyond_map_m: 15.0    # goals up to this far past the map edge plan through unknown space (the costmap grows) [m] [0, inf)
 frames:
   map: map

@@ -97,10 +97,9 @@ void ExploreEnv::OnScan() {
   const Pose2 robot = pose();
   {
     ScopedTimer timer(&stats_.scan_layer_s);
-    navigator_.SetScanObstacles(nav::ScanEndpoints(Compose(robot, options_.slam.sensor_pose),
-                                                   scan.ranges_m, scan.angle_min_rad,
-                                                   scan.angle_increment_rad, scan.range_min_m,
-                                                   scan.range_max_m));
+    navigator_.SetScan(Compose(robot, options_.slam.sensor_pose), scan.ranges_m,
+                       scan.angle_min_rad, scan.angle_increment_rad, scan.range_min_m,
+                       scan.range_max_m);
   }
   if (!navigator_.active()) return;
   {

@@ -34,6 +34,7 @@ void Validate(const NavigatorOptions& o) {
     throw std::invalid_argument("global_planner must be astar or ompl, not " + o.global_planner);
   }
   if (!(o.goal_beyond_map_m >= 0.0)) throw std::invalid_argument("goal_beyond_map_m must be >= 0");
+  if (!(o.obstacle_range_m > 0.0)) throw std::invalid_argument("obstacle_range_m must be > 0");
 }
 
 Navigator::Navigator(NavigatorOptions options)
@@ -64,8 +65,13 @@ void Navigator::UpdateCostmap() {
   costmap_.SetMap(cover ? grid::GrowToCover(map_, gx, gy) : map_);
 }
 
-void Navigator::SetScanObstacles(const std::vector<Eigen::Vector2d>& points_m) {
-  if (options_.use_scan_obstacles && has_map_) costmap_.SetScanObstacles(points_m);
+void Navigator::SetScan(const Pose2& laser_in_map, const std::vector<float>& ranges_m,
+                        double angle_min_rad, double angle_increment_rad, double range_min_m,
+                        double range_max_m) {
+  if (!options_.use_scan_obstacles || !has_map_) return;
+  costmap_.SetScanObstacles(ScanEndpoints(laser_in_map, ranges_m, angle_min_rad,
+                                          angle_increment_rad, range_min_m,
+                                          std::min(range_max_m, options_.obstacle_range_m)));
 }
 
 void Navigator::SetGoal(const Pose2& goal, double now_s) {

@@ -111,6 +111,7 @@ nav::NavigatorOptions ReadNavigatorOptions(ParamReader& r, const sim::FootprintO
   EXPLORE_READ(r, "", o, collision_abort_s);
   EXPLORE_READ(r, "", o, abort_on_bumper);
   EXPLORE_READ(r, "", o, use_scan_obstacles);
+  EXPLORE_READ(r, "", o, obstacle_range_m);
   EXPLORE_READ(r, "", o, goal_beyond_map_m);
   nav::Validate(o);
   return o;
@@ -172,9 +173,8 @@ class NavNode {
       geometry_msgs::TransformStamped tf;
       try {
         tf = tf_buffer_.lookupTransform(map_frame_, msg->header.frame_id, ros::Time(0));
-        navigator_->SetScanObstacles(
-            nav::ScanEndpoints(PoseOf(tf), msg->ranges, msg->angle_min, msg->angle_increment,
-                               msg->range_min, msg->range_max));
+        navigator_->SetScan(PoseOf(tf), msg->ranges, msg->angle_min, msg->angle_increment,
+                            msg->range_min, msg->range_max);
       } catch (const tf2::TransformException& e) {
         ROS_WARN_THROTTLE(5.0, "explore_nav: no transform %s -> %s: %s", map_frame_.c_str(),
                           msg->header.frame_id.c_str(), e.what());

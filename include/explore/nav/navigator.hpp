@@ -36,6 +36,10 @@ struct NavigatorOptions {
   double collision_abort_s = 3.0;        ///< abort "blocked" when in collision this long, s
   bool abort_on_bumper = true;           ///< abort "collision" on bumper contact
   bool use_scan_obstacles = true;        ///< the live scan's endpoints are obstacles too
+  /// Scan endpoints farther than this from the laser are not marked (costmap_2d's
+  /// obstacle_range): the map holds the far walls, and the local planner looks horizon_m ahead.
+  /// Metres, (0, inf).
+  double obstacle_range_m = 3.0;
   /// A goal up to this far outside the map is planned to through unknown space (the costmap
   /// grows to cover it); farther ones abort goal_out_of_map, m [0, inf)
   double goal_beyond_map_m = 15.0;
@@ -75,8 +79,12 @@ class Navigator {
 
   /// The static map (SLAM or ground truth); incremental when the geometry is unchanged.
   void SetMap(const grid::GridMap& map);
-  /// Live scan endpoints in the map frame, metres (ignored unless use_scan_obstacles).
-  void SetScanObstacles(const std::vector<Eigen::Vector2d>& points_m);
+  /// The live scan (laser pose in the map frame; ranges as in sensor_msgs/LaserScan, metres and
+  /// radians): its endpoints within obstacle_range_m become obstacles (unless
+  /// !use_scan_obstacles).
+  void SetScan(const Pose2& laser_in_map, const std::vector<float>& ranges_m,
+               double angle_min_rad, double angle_increment_rad, double range_min_m,
+               double range_max_m);
   /// Starts a goal (map frame) at time now_s; replaces any active goal.
   void SetGoal(const Pose2& goal, double now_s);
   void Cancel() { goal_.reset(); }

@@ -193,3 +193,25 @@ def test_an_agent_policy_masks_by_its_own_config_not_the_hosts():
     )
     for seed in range(5):  # whatever the untrained network prefers
         assert AgentPolicy(D3QNAgent(masked, 5, SHAPE, seed=seed)).goal(episode)[0] == 3.0
+
+
+def test_a_size_agnostic_network_evaluates_on_any_window_at_its_pixel_scale(tmp_path):
+    small = cfg()
+    small.network = "qmap"
+    agent = D3QNAgent(small, 64, SHAPE, seed=1)  # 16 x 16 px over 12.8 m: 8 x 8 actions
+    path = save_checkpoint(tmp_path / "q.pt", agent)
+    big = cfg()
+    big.network = "qmap"
+    big.state.input_size_px = 32
+    big.state.window_size_m = [25.6, 25.6]  # twice the window at the same 0.8 m per pixel
+    evaluator = D3QNAgent(big, 256, (3, 32, 32), seed=2)
+    load_checkpoint(path, evaluator, resume=False)
+    for k, v in agent.online.state_dict().items():
+        assert torch.equal(evaluator.online.state_dict()[k], v)
+    with pytest.raises(CheckpointError, match="n_actions"):
+        load_checkpoint(path, D3QNAgent(big, 256, (3, 32, 32), seed=2))  # resuming: sizes too
+    finer = cfg()
+    finer.network = "qmap"
+    finer.state.input_size_px = 32  # same window, half the pixel size: other features
+    with pytest.raises(CheckpointError, match="m_per_px: saved \\[0.8, 0.8\\], now \\[0.4, 0.4\\]"):
+        load_checkpoint(path, D3QNAgent(finer, 256, (3, 32, 32), seed=2), resume=False)

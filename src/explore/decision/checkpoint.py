@@ -123,11 +123,30 @@ def _differences(saved: Any, current: Any, prefix: str = "") -> list[str]:
 MODEL_CONFIG_KEYS = ("network", "grid", "state", "actions")
 
 
+def size_agnostic(network: str) -> bool:
+    """True for networks whose weights run on any input size (qmap)."""
+    from explore.decision.networks import NETWORKS
+
+    return bool(getattr(NETWORKS.get(network), "size_agnostic", False))
+
+
 def _model_config(cfg: dict[str, Any]) -> dict[str, Any]:
     out = {k: cfg.get(k) for k in MODEL_CONFIG_KEYS}
     if isinstance(out.get("actions"), dict):  # masking is how the host acts, not what Q means
         out["actions"] = {k: v for k, v in out["actions"].items() if k != "mask_invalid"}
+    state = out.get("state")
+    if size_agnostic(str(out.get("network"))) and isinstance(state, dict):
+        # What the weights learnt is the metric scale of a pixel, not the window's size.
+        state = dict(state)
+        px, (w, h) = state.pop("input_size_px", None), state.pop("window_size_m", (None, None))
+        state["m_per_px"] = [round(w / px, 9), round(h / px, 9)] if px and w and h else None
+        out["state"] = state
     return out
+
+
+def _shape_keys(network: str) -> tuple[str, ...]:
+    """Metadata that must match besides the model config: sizes only where the weights fix them."""
+    return ("network",) if size_agnostic(network) else ("network", "n_actions", "in_shape")
 
 
 def load_checkpoint(
@@ -159,14 +178,17 @@ def load_checkpoint(
     if not resume:
         saved_cfg = _model_config(saved_cfg)
         now_cfg = _model_config(now_cfg)
+    keys = ("network", "n_actions", "in_shape") if resume else _shape_keys(str(now["network"]))
     diffs = _differences(
-        {k: meta.get(k) for k in ("network", "n_actions", "in_shape")} | {"config": saved_cfg},
-        {k: now[k] for k in ("network", "n_actions", "in_shape")} | {"config": now_cfg},
+        {k: meta.get(k) for k in keys} | {"config": saved_cfg},
+        {k: now[k] for k in keys} | {"config": now_cfg},
     )
     if diffs:
         raise CheckpointError(f"{path}: checkpoint does not match this agent: " + "; ".join(diffs))
     try:
-        if policy_only or weights_only:
+        # A size-agnostic network on another input size: its weights, not replay of other shapes.
+        resized = list(meta.get("in_shape") or []) != list(now["in_shape"])
+        if policy_only or weights_only or resized:
             agent.online.load_state_dict(state["online"])
             agent.target.load_state_dict(state["online"])
         else:

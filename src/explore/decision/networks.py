@@ -129,6 +129,9 @@ class ResNet(nn.Module):
 
 @register("qmap")
 class QMap(nn.Module):
+    # The same weights serve any input size: checkpoints compare metres per pixel, not sizes.
+    size_agnostic = True
+
     def __init__(
         self,
         in_shape: tuple[int, int, int],

@@ -35,11 +35,13 @@ astar:
   cost_factor: 3.0               # step cost = length * (1 + cost_factor * cell_cost / 252)
   start_escape_radius_m: 0.5     # a start in collision escapes to a free cell this close [m]
   goal_tolerance_m: 0.5          # a goal in collision or unknown moves to a reachable cell this close [m]
-  goal_clearance_m: 0.25         # a goal nearer a wall moves (within goal_tolerance_m, in sight) to a cell
+  goal_clearance_m: 0.25         # a goal nearer a wall moves (within goal_clearance_radius_m, in sight) to a cell
                                  #   this clear: TEB keeps the footprint (0.11 m) min_obstacle_dist_m
                                  #   (0.2 m) off walls, so the robot cannot stand closer; a cell less
                                  #   than that because SLAM maps draw walls about a cell thicker (a
                                  #   goal 0.3 m off a real wall must not move); 0 = off [m]
+  goal_clearance_radius_m: 0.2   # ... at most this far: the controller's xy_goal_tolerance_m, so that
+                                 #   arriving there is arriving at the goal [m]
   max_expansions: 0              # 0 = unlimited
   time_budget_s: 0.5             # wall-clock budget per plan [s]
 smoother:

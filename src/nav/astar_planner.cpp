@@ -111,8 +111,11 @@ PlanResult AStarPlanner::PlanCells(const Costmap& costmap, Eigen::Vector2i start
   const bool goal_blocked = !costmap.Traversable(goal.x(), goal.y());
   std::vector<int> goals{requested};
   if (goal_blocked || costmap.distance_m(goal.x(), goal.y()) < options_.goal_clearance_m) {
-    goals = TraversableNear(costmap, goal.x(), goal.y(), options_.goal_tolerance_m,
-                            options_.goal_clearance_m, /*clear_only=*/!goal_blocked);
+    const double radius_m =
+        goal_blocked ? options_.goal_tolerance_m
+                     : std::min(options_.goal_tolerance_m, options_.goal_clearance_radius_m);
+    goals = TraversableNear(costmap, goal.x(), goal.y(), radius_m, options_.goal_clearance_m,
+                            /*clear_only=*/!goal_blocked);
     // A free goal that only lacks clearance falls back to itself, never to a cell elsewhere.
     if (!goal_blocked) goals.push_back(requested);
     if (goals.empty()) {

@@ -152,6 +152,7 @@ TEST(AStar, GoalsAtAWallMoveOffItInSight) {
   AStarOptions o;
   o.goal_tolerance_m = 2.5;
   o.goal_clearance_m = 2.0;  // distance to the wall's cells
+  o.goal_clearance_radius_m = 2.5;
   AStarPlanner planner(o);
   // (2, 2) is 1 m from the wall: it moves to (1, 2), 2 m from it, in sight, and not to the
   // equally near (5, 2) behind the wall.
@@ -174,6 +175,13 @@ TEST(AStar, GoalsAtAWallMoveOffItInSight) {
   EXPECT_EQ(unmoved.cells.back(), Eigen::Vector2i(2, 2));
   // A free goal behind the wall that only lacks clearance has no path (it is not blocked).
   EXPECT_EQ(planner.PlanCells(c, {0, 0}, {4, 2}).status, PlanStatus::kNoPath);
+  // A free goal moves no farther than goal_clearance_radius_m: (1, 2) is 1 m away.
+  AStarOptions near = o;
+  near.goal_clearance_radius_m = 0.5;
+  const PlanResult stays = AStarPlanner(near).PlanCells(c, {0, 0}, {2, 2});
+  ASSERT_TRUE(stays.ok());
+  EXPECT_FALSE(stays.goal_moved);
+  EXPECT_EQ(stays.cells.back(), Eigen::Vector2i(2, 2));
 }
 
 TEST(AStar, UnknownSpaceIsPlannedThroughWhenAllowed) {

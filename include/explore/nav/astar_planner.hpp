@@ -29,12 +29,15 @@ struct AStarOptions {
   double cost_factor = 3.0;           ///< step cost = length * (1 + cost_factor * cost / 252)
   double start_escape_radius_m = 0.5; ///< search this far for a free cell when the start is blocked
   double goal_tolerance_m = 0.5;      ///< move a blocked goal to a reachable cell this close
-  /// A goal cell nearer than this to an obstacle (cell centre to obstacle cell, metres) moves,
-  /// like a blocked one, to the nearest reachable cell that is this clear, within
-  /// goal_tolerance_m; if none is, to the nearest reachable one (the goal itself if it is).
-  /// 0 = only goals in collision move. The local planner keeps the footprint its obstacle
-  /// distance from walls, so goals right at a wall are places the robot cannot stand.
+  /// A goal cell nearer than this to an obstacle (cell centre to obstacle cell, metres) moves
+  /// to the nearest reachable cell that is this clear, within goal_clearance_radius_m; if none
+  /// is, it stays (a blocked one moves as above). 0 = only goals in collision move. The local
+  /// planner keeps the footprint its obstacle distance from walls, so goals right at a wall are
+  /// places the robot cannot stand.
   double goal_clearance_m = 0.0;
+  /// How far a free goal may move for clearance, metres: keep it within the controller's goal
+  /// tolerance, or the robot succeeds somewhere the caller did not ask for.
+  double goal_clearance_radius_m = 0.2;
   int64_t max_expansions = 0;         ///< 0 = no limit
   double time_budget_s = 1.0;         ///< wall-clock budget, 0 = no limit
 };

@@ -182,6 +182,17 @@ def load_agent_config(path: Path | str = AGENT_YAML, **overrides: Any) -> AgentC
     return AgentConfig.from_dict(doc, str(path))
 
 
+def parse_setting(text: str) -> tuple[str, Any]:
+    """A command line's KEY=VALUE (dotted agent.yaml key, YAML value) as (key, value);
+    argparse.ArgumentTypeError otherwise, so it serves as an argparse type."""
+    import argparse
+
+    key, sep, value = text.partition("=")
+    if not sep or not key:
+        raise argparse.ArgumentTypeError(f"'{text}' is not KEY=VALUE")
+    return key, yaml.safe_load(value)
+
+
 def with_overrides(cfg: AgentConfig, overrides: dict[str, Any]) -> AgentConfig:
     """cfg with dotted-key overrides applied, as load_agent_config applies them to its file."""
     doc = cfg.to_dict()

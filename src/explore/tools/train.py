@@ -23,11 +23,9 @@ import signal
 import subprocess
 import sys
 from pathlib import Path
-from typing import Any
-
-import yaml
 
 from explore import config
+from explore.decision.config import parse_setting
 
 
 def _bool(text: str) -> bool:
@@ -38,13 +36,6 @@ def _bool(text: str) -> bool:
 
 def _path(text: str) -> Path | None:
     return Path(text) if text else None  # launch files pass '' for "none"
-
-
-def _setting(text: str) -> tuple[str, Any]:
-    key, sep, value = text.partition("=")
-    if not sep or not key:
-        raise argparse.ArgumentTypeError(f"'{text}' is not KEY=VALUE")
-    return key, yaml.safe_load(value)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -76,7 +67,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--set",
         action="append",
-        type=_setting,
+        type=parse_setting,
         default=[],
         metavar="KEY=VALUE",
         help="an agent.yaml value, dotted key, YAML value (e.g. actions.mask_invalid=true); "

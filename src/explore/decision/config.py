@@ -193,6 +193,19 @@ def parse_setting(text: str) -> tuple[str, Any]:
     return key, yaml.safe_load(value)
 
 
+def add_settings_argument(parser: Any, example: str) -> None:
+    """The tools' repeatable --set KEY=VALUE (agent.yaml overrides, parse_setting), collected
+    as a list of (key, value) pairs; example completes the help text."""
+    parser.add_argument(
+        "--set",
+        action="append",
+        type=parse_setting,
+        default=[],
+        metavar="KEY=VALUE",
+        help=f"an agent.yaml value, dotted key, YAML value; repeatable. {example}",
+    )
+
+
 def with_overrides(cfg: AgentConfig, overrides: dict[str, Any]) -> AgentConfig:
     """cfg with dotted-key overrides applied, as load_agent_config applies them to its file."""
     doc = cfg.to_dict()

@@ -34,7 +34,7 @@ import numpy as np
 
 from explore import config
 from explore.decision import load_agent_config
-from explore.decision.config import parse_setting
+from explore.decision.config import add_settings_argument
 from explore.exploration import Episode
 
 # Thesis tables 4.1-4.3 (mean, variance). Table 4.1 prints its two rows' labels swapped; the
@@ -428,15 +428,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--backend", choices=("core", "ros"), default="core")
     p.add_argument("--agent_config", type=Path, default=config.CONFIG_DIR / "agent.yaml")
-    p.add_argument(
-        "--set",
-        action="append",
-        type=parse_setting,
-        default=[],
-        metavar="KEY=VALUE",
-        help="an agent.yaml value, dotted key, YAML value; repeatable. With qmap, e.g. "
-        "state.window_size_m=[64,64] state.input_size_px=320: a window holding a large world "
-        "at the trained metres per pixel",
+    add_settings_argument(
+        p,
+        "With qmap, e.g. state.window_size_m=[64,64] state.input_size_px=320: a window holding "
+        "a large world at the trained metres per pixel",
     )
     p.add_argument("--step_limit", type=int, default=60, help="decisions per episode")
     p.add_argument("--path_limit_m", type=float, default=300.0, help="metres per episode")

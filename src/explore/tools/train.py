@@ -25,7 +25,7 @@ import sys
 from pathlib import Path
 
 from explore import config
-from explore.decision.config import parse_setting
+from explore.decision.config import add_settings_argument
 
 
 def _bool(text: str) -> bool:
@@ -64,15 +64,7 @@ def build_parser() -> argparse.ArgumentParser:
         "its network unless --network is given)",
     )
     p.add_argument("--agent_config", type=Path, default=config.CONFIG_DIR / "agent.yaml")
-    p.add_argument(
-        "--set",
-        action="append",
-        type=parse_setting,
-        default=[],
-        metavar="KEY=VALUE",
-        help="an agent.yaml value, dotted key, YAML value (e.g. actions.mask_invalid=true); "
-        "repeatable",
-    )
+    add_settings_argument(p, "E.g. actions.mask_invalid=true")
     p.add_argument("--reward", default="", help="entropy | known_points (default: agent.yaml)")
     p.add_argument("--network", default="", help="thesis_cnn | resnet | qmap (default: agent.yaml)")
     p.add_argument("--seed", type=int, default=0)

@@ -42,6 +42,8 @@ void OccupancyMapper::Reset() {
   w_ = h_ = 0;
   log_odds_.clear();
   seen_.clear();
+  lo_x_ = lo_y_ = std::numeric_limits<double>::max();
+  hi_x_ = hi_y_ = -std::numeric_limits<double>::max();
 }
 
 void OccupancyMapper::Cover(int x0, int y0, int x1, int y1) {
@@ -136,8 +138,6 @@ grid::GridMap OccupancyMapper::Build(const std::vector<Pose2>& poses,
   if (!keep) {
     Reset();
     resolution_m_ = resolution_m;
-    lo_x_ = lo_y_ = std::numeric_limits<double>::max();
-    hi_x_ = hi_y_ = -std::numeric_limits<double>::max();
     ++rebuilds_;
   }
   for (size_t k = traced_.size(); k < n; ++k) {

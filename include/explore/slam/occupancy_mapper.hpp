@@ -62,7 +62,8 @@ class OccupancyMapper {
   int x0_ = 0, y0_ = 0, w_ = 0, h_ = 0;
   std::vector<float> log_odds_;
   std::vector<uint8_t> seen_;
-  // Extent of the beams traced so far (origins and ends), metres: sizes the grid.
+  // Extent of the beams traced so far (origins and ends), metres: sizes the grid. Set by
+  // Reset, which the first Build calls.
   double lo_x_ = 0.0, lo_y_ = 0.0, hi_x_ = 0.0, hi_y_ = 0.0;
   int64_t rebuilds_ = 0;
 };

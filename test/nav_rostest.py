@@ -15,6 +15,7 @@ from geometry_msgs.msg import Pose2D
 from move_base_msgs.msg import MoveBaseAction, MoveBaseGoal
 from nav_msgs.msg import Odometry
 
+from explore.rosgraph import wait_for_server
 from explore.srv import ResetSim
 
 
@@ -33,7 +34,7 @@ class NavActionTest(unittest.TestCase):
     def setUpClass(cls) -> None:
         rospy.init_node("nav_test")
         cls.client = actionlib.SimpleActionClient("move_base", MoveBaseAction)
-        assert cls.client.wait_for_server(rospy.Duration(60)), "no move_base server"
+        assert wait_for_server(cls.client, 60.0), "no move_base server"
         cls.truth: Odometry | None = None
         # Only the latest pose matters: in lockstep the simulator outruns a Python subscriber.
         rospy.Subscriber("/ground_truth", Odometry, cls.on_truth, queue_size=1)
@@ -56,13 +57,13 @@ class NavActionTest(unittest.TestCase):
         return self.client.get_state()
 
     def fresh_truth(self) -> Odometry:
-        """A ground-truth message stamped after now."""
+        """A ground-truth message stamped after now (a wall-time wait, as for the server)."""
         now = rospy.Time.now()
-        deadline = rospy.Time.now() + rospy.Duration(10.0)
-        while rospy.Time.now() < deadline:
+        deadline = time.monotonic() + 10.0
+        while time.monotonic() < deadline:
             if self.truth is not None and self.truth.header.stamp >= now:
                 return self.truth
-            rospy.sleep(0.05)
+            time.sleep(0.05)
         self.fail("no fresh /ground_truth")
 
     def test_1_reaches_a_goal_in_another_room(self) -> None:
@@ -88,7 +89,7 @@ class NavActionTest(unittest.TestCase):
         rospy.sleep(1.0)
         # The plain ActionClient keeps a handle per goal, so the first goal's end can be read.
         client = actionlib.ActionClient("move_base", MoveBaseAction)
-        self.assertTrue(client.wait_for_server(rospy.Duration(30)))
+        self.assertTrue(wait_for_server(client, 30.0))
         first = client.send_goal(goal_at(-4.3, -2.6, 0.0))
         rospy.sleep(2.0)  # sim time: the robot is on its way
         second = client.send_goal(goal_at(-1.0, 0.0, 0.0))

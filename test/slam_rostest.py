@@ -18,6 +18,7 @@ from move_base_msgs.msg import MoveBaseAction, MoveBaseGoal
 from nav_msgs.msg import OccupancyGrid, Odometry
 
 from explore import _core, config
+from explore.rosgraph import wait_for_server
 
 # A loop through the complex world's rooms, world frame (x, y), back near the start.
 LOOP = [(-3.0, -0.5), (-6.5, -0.5), (-6.5, -2.6), (-3.0, -2.7), (-0.5, -2.7), (0.0, -0.2)]
@@ -50,7 +51,7 @@ class SlamLoopTest(unittest.TestCase):
         rospy.Subscriber("/explore_slam/pose", PoseStamped, self.on_pose, queue_size=10000)
         rospy.Subscriber("/map", OccupancyGrid, self.on_map, queue_size=1)
         self.client = actionlib.SimpleActionClient("move_base", MoveBaseAction)
-        self.assertTrue(self.client.wait_for_server(rospy.Duration(120)))
+        self.assertTrue(wait_for_server(self.client, 120.0))
 
     def on_truth(self, msg: Odometry) -> None:
         p = msg.pose.pose

@@ -12,6 +12,20 @@ import time
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
+from typing import Any
+
+
+def wait_for_server(client: Any, timeout_s: float) -> bool:
+    """Waits up to timeout_s of wall time for an actionlib client's server; False on a timeout or
+    on shutdown. Wall time because in lockstep, sim time races ahead while nothing drives the
+    robot, so a ROS-time timeout can expire before a slow node has even started."""
+    import rospy
+
+    deadline = time.monotonic() + timeout_s
+    while not client.wait_for_server(rospy.Duration(0.05)):
+        if rospy.is_shutdown() or time.monotonic() > deadline:
+            return False
+    return True
 
 
 def free_port() -> int:

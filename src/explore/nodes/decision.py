@@ -38,6 +38,7 @@ from explore.exploration import (
     reachable_free_area_m2,
 )
 from explore.ros_msgs import grid_of, yaw_of
+from explore.rosgraph import wait_for_server
 from explore.training import Interrupted, Run, RunOptions
 
 # /odom messages kept for the goal in progress: 500 s at the simulator's 40 Hz, more than the
@@ -167,9 +168,7 @@ class RosBackend:
         self.q_pub = rospy.Publisher("~q_values", Image, queue_size=1)
         self.client = actionlib.SimpleActionClient("move_base", MoveBaseAction)
         deadline = time.monotonic() + p["startup_timeout_s"]
-        # Wall-clock waits: in lockstep, sim time races ahead while nothing is driving.
-        while not self.client.wait_for_server(rospy.Duration(0.1)):
-            self._check_deadline(deadline, "the move_base action server")
+        self._wait_for_server()
         self.sim_reset = self.slam_reset = None
         if p["reset_services"]:
             from std_srvs.srv import Empty
@@ -339,12 +338,10 @@ class RosBackend:
         return nav, self._observe(after=t_end, wait_s=self.p["map_wait_s"])
 
     def _wait_for_server(self) -> None:
-        """Deploy: wait (wall time) for move_base, e.g. while a respawned navigation starts."""
-        import rospy
-
-        deadline = time.monotonic() + self.p["startup_timeout_s"]
-        while not self.client.wait_for_server(rospy.Duration(0.1)):
-            self._check_deadline(deadline, "the move_base action server")
+        """Wait (wall time) for move_base: at startup, and in deploy while a respawned
+        navigation starts."""
+        if not wait_for_server(self.client, self.p["startup_timeout_s"]):
+            self._check_deadline(0.0, "the move_base action server")
         self.status_wall_s = max(self.status_wall_s, time.monotonic())
 
     def _wait_for_result(self, sent) -> tuple[bool, bool]:

@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from explore import _core, config
-from explore.rosgraph import launched
+from explore.rosgraph import launched, wait_for_server
 
 
 def sample_goals(world: _core.World, n: int, clearance_m: float, seed: int) -> list[_core.Pose2]:
@@ -117,9 +117,8 @@ def main(argv: list[str] | None = None) -> int:
         rospy.Subscriber("/explore_sim/odometer", Odometer, on_odometer, queue_size=1)
         rospy.Subscriber("/bumper", Bumper, on_bumper, queue_size=100)
         client = actionlib.SimpleActionClient("move_base", MoveBaseAction)
-        # Wall-clock waits: in lockstep, sim time races ahead while nothing is driving.
         deadline = time.monotonic() + 60.0
-        while not client.wait_for_server(rospy.Duration(0.05)) or state["pose"] is None:
+        while not wait_for_server(client, 1.0) or state["pose"] is None:
             if time.monotonic() > deadline:
                 print("nav_eval: move_base or /ground_truth did not come up", file=sys.stderr)
                 return 1

@@ -1,11 +1,15 @@
 # explore_nav parameters (private namespace of the node). SI units; ranges in brackets.
-# The footprint comes from config/robot.yaml (/robot): the costmap's inscribed radius is half the
-# hull width, and TEB covers the hull with two circles of that radius.
+# The footprint comes from config/robot.yaml (/robot): TEB covers the L x W hull, corners included,
+# with two circles at x = +-L/4 of radius hypot(L/4, W/2) (0.106 m for 0.22 x 0.18 m), and the
+# costmap's inscribed radius is that radius, clearance measured to an obstacle cell's near edge, so
+# the global planner crosses only cells the local planner drives with the robot along the path.
 controller_frequency_hz: 10.0  # control cycles per second of ROS time (thesis: 10) (0, inf)
 control_on_scan: false     # lockstep: one control cycle per /scan instead of the timer, acked on ~scan_ack
 replan_period_s: 1.0       # global replanning period while a goal is active [s] (0, inf)
-stuck_timeout_s: 15.0      # abort "stuck" when the distance to the goal shrank by less than
-stuck_min_progress_m: 0.1  #   this within stuck_timeout_s [s], [m]
+stuck_timeout_s: 15.0      # abort "stuck" when the path length still to go (along the current plan:
+stuck_min_progress_m: 0.1  #   a longer replan is no lack of progress) shrank by less than this within stuck_timeout_s [s], [m]
+oscillation_timeout_s: 20.0  # abort "oscillation" when the robot stayed within oscillation_distance_m of one
+oscillation_distance_m: 0.5  #   point this long (move_base's rule); 0 = never [s] [0, inf), [m] (0, inf)
 goal_timeout_s: 120.0      # abort "timed_out" after this long on one goal, ROS time; 0 = never [s]
 collision_abort_s: 3.0     # abort "blocked" after the local plan is in collision this long [s]
 abort_on_bumper: true      # abort "collision" when /bumper reports contact
@@ -36,7 +40,7 @@ astar:
   start_escape_radius_m: 0.5     # a start in collision escapes to a free cell this close [m]
   goal_tolerance_m: 0.5          # a goal in collision or unknown moves to a reachable cell this close [m]
   goal_clearance_m: 0.25         # a goal nearer a wall moves (within goal_clearance_radius_m, in sight) to a cell
-                                 #   this clear: TEB keeps the footprint (0.11 m) min_obstacle_dist_m
+                                 #   this clear: TEB keeps its footprint circles (0.106 m) min_obstacle_dist_m
                                  #   (0.2 m) off walls, so the robot cannot stand closer; a cell less
                                  #   than that because SLAM maps draw walls about a cell thicker (a
                                  #   goal 0.3 m off a real wall must not move); 0 = off [m]

@@ -71,13 +71,17 @@ void Costmap::Resize(const grid::GridMap& map) {
     const float dist =
         std::min(cap, static_cast<float>(std::sqrt(static_cast<double>(s)) * resolution_m_));
     distance_by_sq_[s] = dist;
+    // Costs go by the clearance to the obstacle cell's near edge, not its centre: the local
+    // planner's collision check does the same, so every cell the global planner may cross is
+    // one the local planner will drive.
+    const double clearance = dist - 0.5 * resolution_m_;
     if (dist == 0.0f) {
       cost_by_sq_[s] = kLethal;
-    } else if (dist <= inscribed) {
+    } else if (clearance <= inscribed) {
       cost_by_sq_[s] = kInscribed;
-    } else if (dist <= options_.inflation_radius_m) {
-      cost_by_sq_[s] =
-          static_cast<uint8_t>(std::lround(kMaxNonLethal * std::exp(-k * (dist - inscribed))));
+    } else if (clearance <= options_.inflation_radius_m) {
+      cost_by_sq_[s] = static_cast<uint8_t>(
+          std::lround(kMaxNonLethal * std::exp(-k * (clearance - inscribed))));
     } else {
       cost_by_sq_[s] = kFree;
     }

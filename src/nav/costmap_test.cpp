@@ -26,11 +26,16 @@ TEST(Costmap, InflatesWithTheCostmap2dProfile) {
   o.cost_scaling_factor = 10.0;
   Costmap c(o);
   c.SetMap(m);
+  // Costs go by the clearance to the obstacle cell's edge: centre distance - 0.025 m.
   EXPECT_EQ(c.cost(20, 20), Costmap::kLethal);
-  EXPECT_EQ(c.cost(21, 20), Costmap::kInscribed);  // 0.05 m
+  EXPECT_EQ(c.cost(21, 20), Costmap::kInscribed);  // 0.05 m: 0.025 m clear
+  EXPECT_EQ(c.cost(22, 20), Costmap::kInscribed);  // 0.10 m: 0.075 m clear
+  EXPECT_LT(c.cost(23, 20), Costmap::kInscribed);  // 0.15 m: 0.125 m clear
   EXPECT_FLOAT_EQ(c.distance_m(23, 24), 0.25f);      // 3-4-5 triangle, 0.05 m cells
-  EXPECT_EQ(c.cost(23, 24), static_cast<uint8_t>(std::lround(252 * std::exp(-10 * (0.25 - 0.09)))));
-  EXPECT_EQ(c.cost(20, 31), 0);  // 0.55 m: beyond the inflation radius
+  EXPECT_EQ(c.cost(23, 24),
+            static_cast<uint8_t>(std::lround(252 * std::exp(-10 * (0.225 - 0.09)))));
+  EXPECT_GT(c.cost(20, 30), 0);  // 0.50 m: 0.475 m clear, inside the inflation radius
+  EXPECT_EQ(c.cost(20, 31), 0);  // 0.55 m: 0.525 m clear, beyond it
   EXPECT_EQ(c.cost(0, 0), 0);
 }
 

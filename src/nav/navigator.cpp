@@ -8,9 +8,14 @@
 namespace explore::nav {
 
 void ApplyFootprint(const sim::FootprintOptions& fp, NavigatorOptions* o) {
-  o->costmap.inscribed_radius_m = 0.5 * fp.hull_width_m();
-  o->teb.footprint_circle_radius_m = 0.5 * fp.hull_width_m();
-  o->teb.footprint_circle_offset_m = std::max(0.0, 0.5 * (fp.hull_length_m() - fp.hull_width_m()));
+  // Two circles, each covering one half of the L x W hull corners included: centres at
+  // x = +-L/4, radius hypot(L/4, W/2) (the smallest two-circle cover of a rectangle).
+  const double quarter_length_m = 0.25 * fp.hull_length_m();
+  o->teb.footprint_circle_offset_m = quarter_length_m;
+  o->teb.footprint_circle_radius_m = std::hypot(quarter_length_m, 0.5 * fp.hull_width_m());
+  // A cell the global planner may cross is one the circles pass with the robot heading along
+  // the path, so the two planners agree on what is in collision.
+  o->costmap.inscribed_radius_m = o->teb.footprint_circle_radius_m;
 }
 
 std::vector<Eigen::Vector2d> ScanEndpoints(const Pose2& laser, const std::vector<float>& ranges_m,
@@ -35,6 +40,12 @@ void Validate(const NavigatorOptions& o) {
   }
   if (!(o.goal_beyond_map_m >= 0.0)) throw std::invalid_argument("goal_beyond_map_m must be >= 0");
   if (!(o.obstacle_range_m > 0.0)) throw std::invalid_argument("obstacle_range_m must be > 0");
+  if (!(o.oscillation_timeout_s >= 0.0)) {
+    throw std::invalid_argument("oscillation_timeout_s must be >= 0");
+  }
+  if (!(o.oscillation_distance_m > 0.0)) {
+    throw std::invalid_argument("oscillation_distance_m must be > 0");
+  }
 }
 
 Navigator::Navigator(NavigatorOptions options)
@@ -130,6 +141,10 @@ bool Navigator::Replan(const Pose2& robot, double now_s, CycleResult* result) {
     goal_->pose.x = goal_->path.back().x();
     goal_->pose.y = goal_->path.back().y();
   }
+  // Progress is measured along the current plan: a wall the map grew across the old one makes
+  // the way longer, which is no lack of progress (plans through unknown space do this often).
+  // The no-progress clock keeps running, so a robot that stands still is still stuck.
+  goal_->best_remaining_m = std::max(goal_->best_remaining_m, RemainingPathLength(robot));
   result->replanned = true;
   return true;
 }
@@ -189,6 +204,17 @@ CycleResult Navigator::Cycle(double now_s, const Pose2& robot, const Twist2& vel
     // Recovery before giving up: the band may sit in a local minimum; restart it from the path.
     teb_.Reset();
     goal_->band_reset = true;
+  }
+  // Oscillation: plans that keep changing can each show progress while the robot goes back
+  // and forth, so it must also get oscillation_distance_m away from where it was.
+  if (options_.oscillation_timeout_s > 0.0) {
+    const Eigen::Vector2d here(robot.x, robot.y);
+    if (!goal_->anchor_s || (here - goal_->anchor).norm() > options_.oscillation_distance_m) {
+      goal_->anchor = here;
+      goal_->anchor_s = now_s;
+    } else if (now_s - *goal_->anchor_s > options_.oscillation_timeout_s) {
+      return Abort("oscillation");
+    }
   }
   result.cmd = r.cmd;
   return result;

@@ -46,6 +46,22 @@ CycleResult Drive(Navigator& nav, Pose2* robot, double* t, int max_cycles = 400)
   return {};
 }
 
+TEST(Navigator, FootprintCirclesCoverTheHullAndSetTheInscribedRadius) {
+  sim::FootprintOptions fp;  // 0.16 x 0.12 m body, bumpers at +-0.11 m, 0.18 m wide: 0.22 x 0.18
+  NavigatorOptions o;
+  ApplyFootprint(fp, &o);
+  EXPECT_DOUBLE_EQ(o.teb.footprint_circle_offset_m, 0.055);
+  EXPECT_DOUBLE_EQ(o.teb.footprint_circle_radius_m, std::hypot(0.055, 0.09));  // 0.1055 m
+  EXPECT_DOUBLE_EQ(o.costmap.inscribed_radius_m, o.teb.footprint_circle_radius_m);
+  // Every hull corner and side midpoint lies in one of the circles at x = +-0.055.
+  for (double x : {-0.11, 0.0, 0.11}) {
+    for (double y : {-0.09, 0.0, 0.09}) {
+      const double d = std::min(std::hypot(x - 0.055, y), std::hypot(x + 0.055, y));
+      EXPECT_LE(d, o.teb.footprint_circle_radius_m + 1e-12) << x << ", " << y;
+    }
+  }
+}
+
 TEST(Navigator, ReachesAGoalAndGoesIdle) {
   Navigator nav(Options());
   nav.SetMap(Room(false));
@@ -95,6 +111,50 @@ TEST(Navigator, TypedAborts) {
     timed.SetGoal({3.0, 1.0, 0.0}, 0.0);
     EXPECT_EQ(timed.Cycle(1.5, {0.5, 1.0, 0.0}, {}, false).message, "timed_out");
   }
+  {  // A robot that goes back and forth by 0.2 m: oscillation, once stuck is out of the way.
+    NavigatorOptions o = Options();
+    o.stuck_timeout_s = 100.0;
+    o.oscillation_timeout_s = 2.0;
+    o.oscillation_distance_m = 0.5;
+    Navigator nav(o);
+    nav.SetMap(Room(false));
+    nav.SetGoal({3.0, 1.0, 0.0}, 0.0);
+    CycleResult r;
+    double t = 0.0;
+    for (int i = 0; i < 50 && (r.state == GoalState::kActive || i == 0); ++i, t += 0.1) {
+      r = nav.Cycle(t, {i % 2 ? 0.7 : 0.5, 1.0, 0.0}, {}, false);
+    }
+    EXPECT_EQ(r.message, "oscillation");
+    EXPECT_NEAR(t, 2.2, 0.15);  // the first cycle past oscillation_timeout_s
+  }
+}
+
+TEST(Navigator, ALongerPlanAfterAMapChangeIsNotALackOfProgress) {
+  // A wall grows across the way (as walls appear while planning through unknown space): the
+  // detour is 1.5 m longer, more than the robot can make up within stuck_timeout_s, yet it
+  // drives on and arrives, because progress is measured along the current plan.
+  NavigatorOptions o = Options();
+  o.stuck_timeout_s = 1.0;
+  Navigator nav(o);
+  nav.SetMap(Room(false));
+  Pose2 robot{0.5, 0.6, 0.0};
+  double t = 0.0;
+  nav.SetGoal({3.3, 0.6, 0.0}, t);
+  Twist2 velocity;
+  for (int i = 0; i < 10; ++i) {  // 1 s towards the goal
+    const CycleResult r = nav.Cycle(t, robot, velocity, false);
+    ASSERT_EQ(r.state, GoalState::kActive) << r.message;
+    robot = Compose(robot, Pose2{0.1 * r.cmd.vx, 0.1 * r.cmd.vy, 0.1 * r.cmd.wz});
+    velocity = r.cmd;
+    t += 0.1;
+  }
+  grid::GridMap walled = Room(false);
+  for (int y = 0; y < 30; ++y) {  // x = 2.0 .. 2.1 m, from the bottom wall up to y = 1.5 m
+    for (int x = 40; x < 42; ++x) walled.cells[static_cast<size_t>(y) * walled.width + x] = 100;
+  }
+  nav.SetMap(walled);
+  const CycleResult r = Drive(nav, &robot, &t);
+  EXPECT_EQ(r.state, GoalState::kSucceeded) << r.message;
 }
 
 TEST(Navigator, PlansToAGoalPastTheMapThroughUnknownSpace) {

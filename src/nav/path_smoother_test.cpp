@@ -43,8 +43,12 @@ TEST(PathSmoother, NeverCutsThroughOrCloserToWalls) {
   AStarPlanner astar;
   const PlanResult plan = astar.PlanCells(c, {5, 5}, {35, 5});
   ASSERT_TRUE(plan.ok());
+  // What the plan touches: its cells, and at each diagonal step the two cells beside the
+  // corner it passes (a point of the smoothed path can lie exactly on such a corner).
   uint8_t worst_plan = 0;
-  for (const auto& cell : plan.cells) worst_plan = std::max(worst_plan, c.cost(cell.x(), cell.y()));
+  for (size_t i = 1; i < plan.cells.size(); ++i) {
+    worst_plan = std::max(worst_plan, MaxCostOnSegment(c, plan.cells[i - 1], plan.cells[i]));
+  }
   const auto path = SmoothPath(c, plan.cells);
   for (const auto& p : path) {
     int cx, cy;

@@ -14,7 +14,9 @@ namespace explore::nav {
 
 /// Costmap options (config/nav.yaml, `costmap:`).
 struct CostmapOptions {
-  double inscribed_radius_m = 0.09;   ///< robot centre closer than this to an obstacle collides
+  /// A robot centre closer than this to an obstacle cell's near edge collides, m (default:
+  /// the TEB footprint circles' radius for the default hull, as nav::ApplyFootprint sets it)
+  double inscribed_radius_m = 0.1055;
   double inflation_radius_m = 0.5;    ///< decaying cost out to this distance from obstacles
   double cost_scaling_factor = 10.0;  ///< decay rate of the inflation cost, 1/m
   int occupied_threshold = 65;        ///< map values >= this (of 100) are obstacles

@@ -32,6 +32,10 @@ struct NavigatorOptions {
   double replan_period_s = 1.0;          ///< global replanning period while active, s (0, inf)
   double stuck_timeout_s = 15.0;         ///< abort "stuck" if no progress in this long, s
   double stuck_min_progress_m = 0.1;     ///< progress = decrease of the remaining path length, m
+  /// Abort "oscillation" when the robot stayed within oscillation_distance_m of one point this
+  /// long (move_base's rule), s; 0 = never
+  double oscillation_timeout_s = 20.0;
+  double oscillation_distance_m = 0.5;   ///< see oscillation_timeout_s, m (0, inf)
   double goal_timeout_s = 120.0;         ///< abort "timed_out" after this long, 0 = never, s
   double collision_abort_s = 3.0;        ///< abort "blocked" when in collision this long, s
   bool abort_on_bumper = true;           ///< abort "collision" on bumper contact
@@ -45,8 +49,8 @@ struct NavigatorOptions {
   double goal_beyond_map_m = 15.0;
 };
 
-/// Sets the fields that follow from the robot's hull: the costmap's inscribed radius and the
-/// TEB footprint (two circles of half the hull width along its length).
+/// Sets the fields that follow from the robot's hull: the TEB footprint (two circles that cover
+/// the hull, corners included) and the costmap's inscribed radius (the circles' radius).
 void ApplyFootprint(const sim::FootprintOptions& footprint, NavigatorOptions* options);
 
 /// Endpoints of a scan's valid returns in the map frame, metres: finite ranges within
@@ -68,7 +72,8 @@ enum class GoalState {
 struct CycleResult {
   GoalState state = GoalState::kIdle;
   Twist2 cmd;           ///< body twist to command (zero unless kActive), m/s and rad/s
-  /// Why a goal ended: no_path, blocked, collision (bumper contact), stuck, timed_out.
+  /// Why a goal ended: no_path, blocked, collision (bumper contact), stuck, oscillation,
+  /// timed_out.
   std::string message;
   bool replanned = false;  ///< a new global path this cycle (to publish)
 };
@@ -109,10 +114,12 @@ class Navigator {
     double start_s = 0.0;
     std::optional<double> last_plan_s;
     double progress_s = 0.0;
-    double best_remaining_m = 1e18;  // least remaining path length so far
+    double best_remaining_m = 1e18;  // least remaining length along the current plan
     bool band_reset = false;         // recovery tried since the last progress
     bool bumped = false;
     std::optional<double> blocked_since_s;
+    std::optional<double> anchor_s;  // when the robot was last at anchor
+    Eigen::Vector2d anchor = Eigen::Vector2d::Zero();
     std::vector<Eigen::Vector2d> path;
   };
 

@@ -23,9 +23,10 @@ struct TebOptions {
   int max_samples = 60;               ///< most band poses
   double horizon_m = 3.0;             ///< band covers the global path this far ahead (0, inf)
   double progress_window_m = 0.6;     ///< a pose follows path segments this near its progress
-  // Obstacles: the footprint as circles on the robot's x axis (centres and radius in metres).
-  double footprint_circle_offset_m = 0.02;  ///< circles at x = +-offset (0: one circle)
-  double footprint_circle_radius_m = 0.09;  ///< radius of each circle
+  // Obstacles: the footprint as circles on the robot's x axis (centres and radius in metres);
+  // the defaults cover the default 0.22 x 0.18 m hull, as nav::ApplyFootprint sets them.
+  double footprint_circle_offset_m = 0.055;   ///< circles at x = +-offset (0: one circle)
+  double footprint_circle_radius_m = 0.1055;  ///< radius of each circle
   double min_obstacle_dist_m = 0.2;   ///< footprint-to-obstacle distance to keep [0, inf)
   double inflation_dist_m = 0.5;      ///< soft extra clearance beyond min_obstacle_dist [0, inf)
   // Weights of the cost terms (see terms/*.hpp for each formula).

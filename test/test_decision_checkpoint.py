@@ -96,6 +96,22 @@ def test_a_mismatched_checkpoint_is_refused_with_the_differences(tmp_path):
         load_checkpoint(path, D3QNAgent(other, 5, SHAPE))
 
 
+def test_a_checkpoint_from_before_a_config_field_existed_reads_it_as_its_default(tmp_path):
+    agent, _ = trained(steps=10)
+    path = save_checkpoint(tmp_path / "c.pt", agent)
+    payload = torch.load(path, weights_only=True)
+    meta = json.loads(payload["meta"])
+    del meta["config"]["actions"]["spent_gain_nat_m2"]  # saved by an older version
+    payload["meta"] = json.dumps(meta)
+    torch.save(payload, path)
+    load_checkpoint(path, D3QNAgent(cfg(), 5, SHAPE))  # read as the default (0.1): resumes
+    other = cfg()
+    other.actions.spent_gain_nat_m2 = 0.0
+    with pytest.raises(CheckpointError, match=r"spent_gain_nat_m2: saved 0.1, now 0.0"):
+        load_checkpoint(path, D3QNAgent(other, 5, SHAPE))
+    load_checkpoint(path, D3QNAgent(other, 5, SHAPE), resume=False)  # how it acts: any
+
+
 def test_a_failed_save_leaves_the_good_checkpoint_in_place(tmp_path, monkeypatch):
     agent, _ = trained(steps=10)
     path = save_checkpoint(tmp_path / "c.pt", agent)

@@ -8,7 +8,7 @@ import pytest
 
 from explore.decision import AgentConfig
 from explore.env import ExploreEnv
-from explore.exploration import Episode, MapView, Observation
+from explore.exploration import Episode, MapView, NavResult, Observation
 from explore.policies import FrontierPolicy, NearestFrontierPolicy, find_frontiers
 
 
@@ -96,3 +96,28 @@ def test_frontier_policy_cost_blacklist_and_done() -> None:
     policy.feedback(goal, {"nav": "failed", "outcome": "nav_failed", "entropy_reduction": 0.0})
     assert policy.goal(ep) is None  # blacklisted, nothing else is big enough
     assert NearestFrontierPolicy().goal(ep) is not None  # no minimum size
+
+
+class StandStill(MapOnly):
+    """MapOnly whose every goal is reached at once and reveals nothing."""
+
+    def navigate(self, goal):
+        return NavResult("succeeded", "", 0.5, 0.0, 1.0), self.reset()
+
+
+@pytest.mark.parametrize("gain", [0.0, 0.1])
+def test_a_goal_reached_without_gain_is_spent(gain: float) -> None:
+    cfg = small_cfg()
+    cfg.actions.spent_gain_nat_m2 = gain
+    ep = Episode(cfg, StandStill(hand_map()))
+    ep.start()
+    valid = ep.valid_mask()
+    a = int(np.flatnonzero(valid)[0])
+    _, _, info = ep.step(a)
+    assert info["entropy_reduction"] == 0.0
+    after = ep.valid_mask()
+    assert after[a] == (gain == 0.0)  # spent only when the rule is on
+    others = np.arange(len(valid)) != a
+    assert np.array_equal(after[others], valid[others])
+    ep.start()
+    assert ep.valid_mask()[a]  # a new episode forgets

@@ -197,6 +197,7 @@ class Episode:
         self.history: list[tuple[float, float]] = [self.obs.pose[:2]]
         self.trajectory: list[tuple[float, float]] = [self.obs.pose[:2]]
         self.goals: list[tuple[float, float, str]] = []
+        self.spent = np.zeros(self.actions.n, bool)  # see ActionConfig.spent_gain_nat_m2
         self.length_m = self.rotation_rad = self.path_cost = 0.0
         self.ret = 0.0
         self.entropy_reduction = 0.0
@@ -216,8 +217,9 @@ class Episode:
         )
 
     def valid_mask(self) -> np.ndarray:
+        """bool [n]: valid targets on the current map that are not spent."""
         m = self.obs.map
-        return self.actions.valid_mask(m.grid, m.resolution_m, m.origin_xy_m)
+        return self.actions.valid_mask(m.grid, m.resolution_m, m.origin_xy_m) & ~self.spent
 
     def rho(self) -> float | None:
         if self.truth_area_m2 is None:
@@ -275,6 +277,10 @@ class Episode:
         self.history.append(self.obs.pose[:2])
         self.trajectory += nav.trajectory or [self.obs.pose[:2]]
         self.goals.append((goal[0], goal[1], target))
+        gain = self.cfg.actions.spent_gain_nat_m2
+        reached = target == "valid" and nav.status == "succeeded"
+        if reached and result.entropy_reduction < gain and self.window.in_area(*goal[:2]):
+            self.spent[self.actions.index(goal[0], goal[1])] = True
         info = self.metrics(rho) | {
             "goal": goal,
             "target": target,

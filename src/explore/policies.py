@@ -162,7 +162,8 @@ class RandomValidPolicy:
 
 class AgentPolicy:
     """A trained agent, greedy (masking invalid actions only if its own config says so: a
-    model trained with masks never learnt the value of the others)."""
+    model trained with masks never learnt the value of the others; spent goals always, or a
+    greedy policy on a state that does not change picks them forever)."""
 
     name = "d3qn"
 
@@ -173,7 +174,7 @@ class AgentPolicy:
         pass
 
     def goal(self, episode: Episode) -> Goal | None:
-        mask = episode.valid_mask() if self.agent.cfg.actions.mask_invalid else None
+        mask = episode.valid_mask() if self.agent.cfg.actions.mask_invalid else ~episode.spent
         action = self.agent.act(episode.state(), mask, greedy=True)
         return episode.actions.goal(action, episode.obs.pose)
 

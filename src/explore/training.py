@@ -228,9 +228,12 @@ class Run:
         """The agent's action index, or a baseline's goal (None: the baseline is done)."""
         if self.policy is not None:
             return self.policy.goal(slot.episode)
-        # Deployed, a decision is never spent on a goal in a wall or beyond the map.
-        masked = self.cfg.actions.mask_invalid or self.opt.mode == "deploy"
-        mask = slot.episode.valid_mask() if masked else None
+        # Deployed, a decision is never spent on a goal in a wall or beyond the map; acting
+        # greedily, never on a spent goal (see ActionConfig.spent_gain_nat_m2).
+        if self.cfg.actions.mask_invalid or self.opt.mode == "deploy":
+            mask = slot.episode.valid_mask()
+        else:
+            mask = None if self.training else ~slot.episode.spent
         return self.agent.act(slot.state, mask, greedy=not self.training)
 
     def _decide(self, slot: _Slot) -> None:

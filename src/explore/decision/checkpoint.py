@@ -121,6 +121,8 @@ def _differences(saved: Any, current: Any, prefix: str = "") -> list[str]:
 
 # What the network's input and output mean: a checkpoint is usable only where these match.
 MODEL_CONFIG_KEYS = ("network", "grid", "state", "actions")
+# Keys of `actions` that say how a host acts on the Q-values, not what they mean.
+ACTING_KEYS = ("mask_invalid", "spent_gain_nat_m2")
 
 
 def size_agnostic(network: str) -> bool:
@@ -132,8 +134,8 @@ def size_agnostic(network: str) -> bool:
 
 def _model_config(cfg: dict[str, Any]) -> dict[str, Any]:
     out = {k: cfg.get(k) for k in MODEL_CONFIG_KEYS}
-    if isinstance(out.get("actions"), dict):  # masking is how the host acts, not what Q means
-        out["actions"] = {k: v for k, v in out["actions"].items() if k != "mask_invalid"}
+    if isinstance(out.get("actions"), dict):
+        out["actions"] = {k: v for k, v in out["actions"].items() if k not in ACTING_KEYS}
     state = out.get("state")
     if size_agnostic(str(out.get("network"))) and isinstance(state, dict):
         # What the weights learnt is the metric scale of a pixel, not the window's size.
@@ -142,6 +144,17 @@ def _model_config(cfg: dict[str, Any]) -> dict[str, Any]:
         state["m_per_px"] = [round(w / px, 9), round(h / px, 9)] if px and w and h else None
         out["state"] = state
     return out
+
+
+def _with_defaults(cfg: dict[str, Any]) -> dict[str, Any]:
+    """A saved configuration as this version reads it: fields added since take their defaults
+    (a key it no longer knows is left for the comparison to report)."""
+    from explore.decision.config import AgentConfig
+
+    try:
+        return AgentConfig.from_dict(cfg).to_dict()
+    except ValueError:
+        return cfg
 
 
 def _shape_keys(network: str) -> tuple[str, ...]:
@@ -174,7 +187,7 @@ def load_checkpoint(
     if policy_only and resume:
         raise CheckpointError(f"{path}: a policy checkpoint (weights only) cannot resume training")
     now = metadata(agent)
-    saved_cfg, now_cfg = meta.get("config") or {}, now["config"]
+    saved_cfg, now_cfg = _with_defaults(meta.get("config") or {}), now["config"]
     if not resume:
         saved_cfg = _model_config(saved_cfg)
         now_cfg = _model_config(now_cfg)

@@ -46,6 +46,10 @@ class ActionConfig:
     obstacle_clearance_m: float = 0.15  # a target closer than this to an obstacle is invalid [m]
     frontier_radius_m: float = 0.4  # unknown targets this close to a frontier are valid [m]
     mask_invalid: bool = False  # mask invalid actions in act() (thesis: learn them from -1)
+    # A goal reached in this episode that revealed less than this is spent: not valid again
+    # until the episode ends (a greedy policy on a state that did not change would pick it
+    # forever). 0 = off (thesis) [nat m^2]
+    spent_gain_nat_m2: float = 0.1
 
 
 @dataclass

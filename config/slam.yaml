@@ -36,8 +36,10 @@ loop_min_response_fine: 0.5       # fine match gate [0-1]
 # Consistency gate: a loop match must lie within this Mahalanobis distance of the graph's own
 # estimate, under the pose uncertainty relative to the chain propagated through the graph plus
 # the match's covariance; it refuses the false matches metres away in repeated rooms (the
-# complex world, FR079's doors). 0 = off.
-loop_max_mahalanobis: 5.0         # [std devs]
+# complex world, FR079's doors). 3.5 (chi-square, 3 dof: a true loop is refused with p = 0.7%):
+# the loops accepted on the Intel, FR079 and MIT logs and in the simulated worlds lie within 2.3;
+# a false match 1.4 m off in the maze at 4.8 passed the old 5.0 and broke the map. 0 = off.
+loop_max_mahalanobis: 3.5         # [std devs]
 
 sequential_matcher:               # keyframe vs running buffer; also refines near-chain and loop matches
   search_window_m: 0.3            # half-width of the translation window [m]

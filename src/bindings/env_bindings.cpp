@@ -96,6 +96,9 @@ void BindEnv(py::module_& m) {
       .def_property_readonly("collision_count",
                              [](const ExploreEnv& e) { return e.simulator().collision_count(); })
       .def_property_readonly("stats", &ExploreEnv::stats, py::return_value_policy::copy)
+      .def_property_readonly(
+          "slam_stats", [](const ExploreEnv& e) { return e.slam().stats(); },
+          "the SLAM's counters (keyframes, loop closures and rejections, fallbacks)")
       .def_property_readonly("options", &ExploreEnv::options, py::return_value_policy::copy);
 }
 

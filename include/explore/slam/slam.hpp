@@ -75,7 +75,7 @@ struct SlamOptions {
   /// along its most certain path) plus the match's own covariance. In buildings of repeated
   /// rooms and corridors the wide loop window also holds false matches metres away that score
   /// as well as a true one; 0 turns the gate off.
-  double loop_max_mahalanobis = 5.0;
+  double loop_max_mahalanobis = 3.5;
 };
 
 /// A keyframe: its scan, stamp and odometry; its pose lives in the graph under the same index.

@@ -43,6 +43,7 @@ void Validate(const NavigatorOptions& o) {
   if (!(o.oscillation_timeout_s >= 0.0)) {
     throw std::invalid_argument("oscillation_timeout_s must be >= 0");
   }
+  if (!(o.escape_speed_mps >= 0.0)) throw std::invalid_argument("escape_speed_mps must be >= 0");
   if (!(o.oscillation_distance_m > 0.0)) {
     throw std::invalid_argument("oscillation_distance_m must be > 0");
   }
@@ -124,6 +125,22 @@ double Navigator::RemainingPathLength(const Pose2& robot) const {
   return length;
 }
 
+Twist2 EscapeCommand(const Pose2& robot, const teb::DistanceField& field, double speed_mps,
+                     bool holonomic) {
+  // Central differences of the distance field over one cell: the way out of the obstacle.
+  const double h = field.resolution_m;
+  const double gx = field.At(robot.x + h, robot.y) - field.At(robot.x - h, robot.y);
+  const double gy = field.At(robot.x, robot.y + h) - field.At(robot.x, robot.y - h);
+  const double norm = std::hypot(gx, gy);
+  Twist2 cmd;
+  if (norm < 1e-9) return cmd;
+  const double c = std::cos(robot.yaw), s = std::sin(robot.yaw);
+  const double wx = speed_mps * gx / norm, wy = speed_mps * gy / norm;
+  cmd.vx = c * wx + s * wy;
+  cmd.vy = holonomic ? -s * wx + c * wy : 0.0;
+  return cmd;
+}
+
 bool Navigator::Replan(const Pose2& robot, double now_s, CycleResult* result) {
   const Eigen::Vector2d start(robot.x, robot.y), goal(goal_->pose.x, goal_->pose.y);
   const bool ompl = options_.global_planner == "ompl";
@@ -154,7 +171,12 @@ CycleResult Navigator::Cycle(double now_s, const Pose2& robot, const Twist2& vel
   CycleResult result;
   if (!goal_ || !has_map_) return result;
   result.state = GoalState::kActive;
-  goal_->bumped = goal_->bumped || bumped;
+  // Contact present when the goal arrives (the last goal ended against a wall) is no new
+  // collision: the robot may back away from it. Contact once it has cleared is one.
+  if (goal_->first_cycle) goal_->contact_at_start = bumped;
+  goal_->first_cycle = false;
+  goal_->contact_at_start = goal_->contact_at_start && bumped;
+  goal_->bumped = goal_->bumped || (bumped && !goal_->contact_at_start);
   if (options_.abort_on_bumper && goal_->bumped) return Abort("collision");
   if (options_.goal_timeout_s > 0.0 && now_s - goal_->start_s > options_.goal_timeout_s) {
     return Abort("timed_out");
@@ -187,7 +209,11 @@ CycleResult Navigator::Cycle(double now_s, const Pose2& robot, const Twist2& vel
     }
     teb_.Reset();
     goal_->last_plan_s.reset();  // replan next cycle
-    return result;               // zero command this cycle
+    // Standing still in contact frees nothing: step away from the obstacle first.
+    if (teb_.Clearance(robot, field) < 0.0) {
+      result.cmd = EscapeCommand(robot, field, options_.escape_speed_mps, options_.teb.holonomic);
+    }
+    return result;  // otherwise a zero command this cycle
   }
   goal_->blocked_since_s.reset();
   // Progress is the path length still to go: in a maze the straight-line distance to the goal

@@ -92,7 +92,8 @@ TEST(Navigator, TypedAborts) {
     Navigator nav(Options());
     nav.SetMap(Room(false));
     nav.SetGoal({3.0, 1.0, 0.0}, 0.0);
-    EXPECT_EQ(nav.Cycle(0.0, {0.5, 1.0, 0.0}, {}, true).message, "collision");
+    EXPECT_EQ(nav.Cycle(0.0, {0.5, 1.0, 0.0}, {}, false).state, GoalState::kActive);
+    EXPECT_EQ(nav.Cycle(0.1, {0.5, 1.0, 0.0}, {}, true).message, "collision");
   }
   {  // A robot that does not move: stuck after stuck_timeout_s; timed_out first if shorter.
     NavigatorOptions o = Options();
@@ -155,6 +156,51 @@ TEST(Navigator, ALongerPlanAfterAMapChangeIsNotALackOfProgress) {
   nav.SetMap(walled);
   const CycleResult r = Drive(nav, &robot, &t);
   EXPECT_EQ(r.state, GoalState::kSucceeded) << r.message;
+}
+
+TEST(Navigator, ARobotAgainstAWallBacksAwayAndGoesOn) {
+  // The last goal ended in contact: the hull overlaps the bottom wall (its edge at y = 0.1 m)
+  // and the bumper still reads contact. The new goal is not a collision: the robot gets off the
+  // wall and drives to the goal.
+  Navigator nav(Options());
+  nav.SetMap(Room(false));
+  Pose2 robot{1.0, 0.15, 0.0};
+  double t = 0.0;
+  nav.SetGoal({3.0, 1.0, 0.0}, t);
+  Twist2 velocity;
+  for (int i = 0; i < 3; ++i) {  // still in contact while it moves off
+    const CycleResult r = nav.Cycle(t, robot, velocity, true);
+    ASSERT_EQ(r.state, GoalState::kActive) << r.message;
+    robot = Compose(robot, Pose2{0.1 * r.cmd.vx, 0.1 * r.cmd.vy, 0.1 * r.cmd.wz});
+    velocity = r.cmd;
+    t += 0.1;
+  }
+  EXPECT_GT(robot.y, 0.15);
+  const CycleResult r = Drive(nav, &robot, &t);
+  EXPECT_EQ(r.state, GoalState::kSucceeded) << r.message;
+  // Contact after it has cleared is a collision.
+  nav.SetGoal({0.5, 1.0, 0.0}, t);
+  EXPECT_EQ(nav.Cycle(t, robot, {}, false).state, GoalState::kActive);
+  EXPECT_EQ(nav.Cycle(t + 0.1, robot, {}, true).message, "collision");
+}
+
+TEST(Navigator, EscapeCommandPointsAwayFromTheNearestObstacle) {
+  Costmap c(Options().costmap);
+  c.SetMap(Room(false));  // the bottom wall's cells at y = 0 .. 0.1 m
+  const teb::DistanceField field(c.distance_field().data(), c.width(), c.height(),
+                                 c.resolution_m(), c.origin_x_m(), c.origin_y_m());
+  // Facing +x: away from the wall is the robot's +y.
+  Twist2 v = EscapeCommand({2.0, 0.2, 0.0}, field, 0.1, true);
+  EXPECT_NEAR(v.vx, 0.0, 1e-6);
+  EXPECT_NEAR(v.vy, 0.1, 1e-6);
+  // Facing +y: straight ahead.
+  v = EscapeCommand({2.0, 0.2, M_PI / 2}, field, 0.1, true);
+  EXPECT_NEAR(v.vx, 0.1, 1e-6);
+  EXPECT_NEAR(v.vy, 0.0, 1e-6);
+  // A differential drive facing 45 degrees up and right: along its heading only.
+  v = EscapeCommand({2.0, 0.2, M_PI / 4}, field, 0.1, false);
+  EXPECT_NEAR(v.vx, 0.1 * std::sqrt(0.5), 1e-6);
+  EXPECT_EQ(v.vy, 0.0);
 }
 
 TEST(Navigator, PlansToAGoalPastTheMapThroughUnknownSpace) {

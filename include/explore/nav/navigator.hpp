@@ -38,6 +38,9 @@ struct NavigatorOptions {
   double oscillation_distance_m = 0.5;   ///< see oscillation_timeout_s, m (0, inf)
   double goal_timeout_s = 120.0;         ///< abort "timed_out" after this long, 0 = never, s
   double collision_abort_s = 3.0;        ///< abort "blocked" when in collision this long, s
+  /// A robot whose footprint overlaps an obstacle backs away from it at this speed, down the
+  /// distance field's gradient, instead of standing still, m/s [0, inf); 0 = no escape
+  double escape_speed_mps = 0.1;
   bool abort_on_bumper = true;           ///< abort "collision" on bumper contact
   bool use_scan_obstacles = true;        ///< the live scan's endpoints are obstacles too
   /// Scan endpoints farther than this from the laser are not marked (costmap_2d's
@@ -48,6 +51,12 @@ struct NavigatorOptions {
   /// grows to cover it); farther ones abort goal_out_of_map, m [0, inf)
   double goal_beyond_map_m = 15.0;
 };
+
+/// Body-frame command (m/s) that moves the robot at speed_mps away from the nearest obstacle,
+/// down the distance field's gradient at its centre; a differential drive (holonomic false)
+/// only backs up or drives on. Zero where the field is flat.
+Twist2 EscapeCommand(const Pose2& robot, const teb::DistanceField& field, double speed_mps,
+                     bool holonomic);
 
 /// Sets the fields that follow from the robot's hull: the TEB footprint (two circles that cover
 /// the hull, corners included) and the costmap's inscribed radius (the circles' radius).
@@ -117,6 +126,8 @@ class Navigator {
     double best_remaining_m = 1e18;  // least remaining length along the current plan
     bool band_reset = false;         // recovery tried since the last progress
     bool bumped = false;
+    bool first_cycle = true;
+    bool contact_at_start = false;  // contact since the goal arrived, not yet cleared
     std::optional<double> blocked_since_s;
     std::optional<double> anchor_s;  // when the robot was last at anchor
     Eigen::Vector2d anchor = Eigen::Vector2d::Zero();

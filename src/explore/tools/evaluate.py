@@ -406,7 +406,11 @@ def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="evaluate", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
-    p.add_argument("--worlds", nargs="+", help="world names or YAML paths")
+    p.add_argument(
+        "--worlds",
+        nargs="+",
+        help="world names, YAML paths, folders of worlds or gen:A:B (generated, seeds A..B-1)",
+    )
     p.add_argument(
         "--compare",
         nargs="+",
@@ -470,7 +474,8 @@ def main(argv: list[str] | None = None) -> int:
             cfg.episode.completion_ratio = {}
             cfg.episode.default_completion_ratio = args.until
         policy = make_policy(args.policy, args.seed, args.checkpoint, cfg)
-        worlds = [config.resolve_world(w) for w in args.worlds]
+        # Names, YAML paths, folders of worlds and gen:A:B sets, as train takes them.
+        worlds = [Path(p) for w in args.worlds for p in config.resolve_worlds(w)]
         for w in worlds:
             if not w.exists():
                 raise ValueError(f"no world {w}")

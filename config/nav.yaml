@@ -13,6 +13,7 @@ oscillation_distance_m: 0.5  #   point this long (move_base's rule); 0 = never [
 goal_timeout_s: 120.0      # abort "timed_out" after this long on one goal, ROS time; 0 = never [s]
 collision_abort_s: 3.0     # abort "blocked" after the local plan is in collision this long [s]
 escape_speed_mps: 0.1      # a footprint overlapping an obstacle backs away from it at this speed meanwhile; 0 = stand still [m/s] [0, inf)
+bump_backoff_m: 0.1        # after a collision, the next goal first backs this far against the command that hit (at escape_speed_mps); 0 = off [m] [0, inf)
 abort_on_bumper: true      # abort "collision" when /bumper reports contact (contact already there when a goal arrives counts once it has cleared)
 costmap_publish_period_s: 1.0  # ~costmap publishing period [s]
 use_scan_obstacles: true   # mark the live scan's endpoints as obstacles (dynamic obstacles)

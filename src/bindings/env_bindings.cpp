@@ -34,6 +34,7 @@ void BindEnv(py::module_& m) {
       .def_readwrite("goal_timeout_s", &NavigatorOptions::goal_timeout_s)
       .def_readwrite("collision_abort_s", &NavigatorOptions::collision_abort_s)
       .def_readwrite("escape_speed_mps", &NavigatorOptions::escape_speed_mps)
+      .def_readwrite("bump_backoff_m", &NavigatorOptions::bump_backoff_m)
       .def_readwrite("abort_on_bumper", &NavigatorOptions::abort_on_bumper)
       .def_readwrite("use_scan_obstacles", &NavigatorOptions::use_scan_obstacles)
       .def_readwrite("obstacle_range_m", &NavigatorOptions::obstacle_range_m)

@@ -44,6 +44,7 @@ void Validate(const NavigatorOptions& o) {
     throw std::invalid_argument("oscillation_timeout_s must be >= 0");
   }
   if (!(o.escape_speed_mps >= 0.0)) throw std::invalid_argument("escape_speed_mps must be >= 0");
+  if (!(o.bump_backoff_m >= 0.0)) throw std::invalid_argument("bump_backoff_m must be >= 0");
   if (!(o.oscillation_distance_m > 0.0)) {
     throw std::invalid_argument("oscillation_distance_m must be > 0");
   }
@@ -173,11 +174,29 @@ CycleResult Navigator::Cycle(double now_s, const Pose2& robot, const Twist2& vel
   result.state = GoalState::kActive;
   // Contact present when the goal arrives (the last goal ended against a wall) is no new
   // collision: the robot may back away from it. Contact once it has cleared is one.
-  if (goal_->first_cycle) goal_->contact_at_start = bumped;
+  if (goal_->first_cycle) {
+    goal_->contact_at_start = bumped;
+    // The last goal ended driving into something: first back away from it.
+    const double speed = bump_cmd_ ? std::hypot(bump_cmd_->vx, bump_cmd_->vy) : 0.0;
+    if (speed > 1e-3 && options_.bump_backoff_m > 0.0 && options_.escape_speed_mps > 0.0) {
+      goal_->backoff_until_s = now_s + options_.bump_backoff_m / options_.escape_speed_mps;
+      const double k = -options_.escape_speed_mps / speed;
+      goal_->backoff_cmd = Twist2{k * bump_cmd_->vx, k * bump_cmd_->vy, 0.0};
+    }
+    bump_cmd_.reset();
+  }
   goal_->first_cycle = false;
+  if (now_s < goal_->backoff_until_s) {
+    result.cmd = goal_->backoff_cmd;
+    last_cmd_ = result.cmd;
+    return result;  // contact while backing off is the old one
+  }
   goal_->contact_at_start = goal_->contact_at_start && bumped;
   goal_->bumped = goal_->bumped || (bumped && !goal_->contact_at_start);
-  if (options_.abort_on_bumper && goal_->bumped) return Abort("collision");
+  if (options_.abort_on_bumper && goal_->bumped) {
+    bump_cmd_ = last_cmd_;
+    return Abort("collision");
+  }
   if (options_.goal_timeout_s > 0.0 && now_s - goal_->start_s > options_.goal_timeout_s) {
     return Abort("timed_out");
   }
@@ -243,6 +262,7 @@ CycleResult Navigator::Cycle(double now_s, const Pose2& robot, const Twist2& vel
     }
   }
   result.cmd = r.cmd;
+  last_cmd_ = result.cmd;
   return result;
 }
 

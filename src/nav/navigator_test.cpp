@@ -184,6 +184,34 @@ TEST(Navigator, ARobotAgainstAWallBacksAwayAndGoesOn) {
   EXPECT_EQ(nav.Cycle(t + 0.1, robot, {}, true).message, "collision");
 }
 
+TEST(Navigator, AfterACollisionTheNextGoalFirstBacksOff) {
+  // A goal ends in a collision while driving: at rest against the obstacle the bumper reads
+  // nothing, so the next goal first reverses the command that hit, at escape_speed_mps for
+  // bump_backoff_m, and contact meanwhile is the old one.
+  Navigator nav(Options());
+  nav.SetMap(Room(false));
+  const Pose2 robot{0.5, 1.0, 0.0};
+  nav.SetGoal({3.3, 1.0, 0.0}, 0.0);
+  Twist2 hit;
+  double t = 0.0;
+  for (; t < 0.45; t += 0.1) hit = nav.Cycle(t, robot, {}, false).cmd;
+  ASSERT_GT(std::hypot(hit.vx, hit.vy), 1e-3);
+  ASSERT_EQ(nav.Cycle(t, robot, {}, true).message, "collision");
+  nav.SetGoal({0.5, 1.5, 0.0}, t);
+  const double speed = std::hypot(hit.vx, hit.vy);
+  for (int i = 0; i < 10; ++i, t += 0.1) {  // 0.1 m at 0.1 m/s: 1 s
+    const CycleResult r = nav.Cycle(t, robot, {}, i == 2);
+    ASSERT_EQ(r.state, GoalState::kActive) << r.message;
+    EXPECT_NEAR(r.cmd.vx, -0.1 * hit.vx / speed, 1e-9);
+    EXPECT_NEAR(r.cmd.vy, -0.1 * hit.vy / speed, 1e-9);
+    EXPECT_EQ(r.cmd.wz, 0.0);
+  }
+  // Then it drives on: the command no longer is the back-off.
+  const CycleResult on = nav.Cycle(t + 0.05, robot, {}, false);
+  EXPECT_EQ(on.state, GoalState::kActive);
+  EXPECT_GT(on.cmd.vy, 0.0);
+}
+
 TEST(Navigator, EscapeCommandPointsAwayFromTheNearestObstacle) {
   Costmap c(Options().costmap);
   c.SetMap(Room(false));  // the bottom wall's cells at y = 0 .. 0.1 m

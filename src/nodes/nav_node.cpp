@@ -113,6 +113,7 @@ nav::NavigatorOptions ReadNavigatorOptions(ParamReader& r, const sim::FootprintO
   EXPLORE_READ(r, "", o, goal_timeout_s);
   EXPLORE_READ(r, "", o, collision_abort_s);
   EXPLORE_READ(r, "", o, escape_speed_mps);
+  EXPLORE_READ(r, "", o, bump_backoff_m);
   EXPLORE_READ(r, "", o, abort_on_bumper);
   EXPLORE_READ(r, "", o, use_scan_obstacles);
   EXPLORE_READ(r, "", o, obstacle_range_m);

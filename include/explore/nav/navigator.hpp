@@ -41,6 +41,10 @@ struct NavigatorOptions {
   /// A robot whose footprint overlaps an obstacle backs away from it at this speed, down the
   /// distance field's gradient, instead of standing still, m/s [0, inf); 0 = no escape
   double escape_speed_mps = 0.1;
+  /// After a goal ends in a collision, the next goal first backs the robot this far against the
+  /// last command (at escape_speed_mps): at rest against the obstacle the bumper reads nothing,
+  /// and the map may not show what it touches, m [0, inf); 0 = no back-off
+  double bump_backoff_m = 0.1;
   bool abort_on_bumper = true;           ///< abort "collision" on bumper contact
   bool use_scan_obstacles = true;        ///< the live scan's endpoints are obstacles too
   /// Scan endpoints farther than this from the laser are not marked (costmap_2d's
@@ -128,6 +132,8 @@ class Navigator {
     bool bumped = false;
     bool first_cycle = true;
     bool contact_at_start = false;  // contact since the goal arrived, not yet cleared
+    double backoff_until_s = -1.0;  // backing off the last collision until then
+    Twist2 backoff_cmd;
     std::optional<double> blocked_since_s;
     std::optional<double> anchor_s;  // when the robot was last at anchor
     Eigen::Vector2d anchor = Eigen::Vector2d::Zero();
@@ -144,6 +150,8 @@ class Navigator {
   teb::TebPlanner teb_;
   std::optional<ActiveGoal> goal_;
   bool has_map_ = false;
+  Twist2 last_cmd_;                 // the latest command sent
+  std::optional<Twist2> bump_cmd_;  // the command that drove into the last collision
   grid::GridMap map_;  // the latest map, so the costmap can grow to a goal beyond it
   std::vector<Eigen::Vector2d> no_path_;
 };

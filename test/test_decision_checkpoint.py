@@ -202,7 +202,7 @@ def test_an_agent_policy_masks_by_its_own_config_not_the_hosts():
     host = cfg()  # the evaluation's agent.yaml: no masks
     episode = SimpleNamespace(
         cfg=host,
-        valid_mask=lambda: only,
+        acting_mask=lambda valid_only: only if valid_only else np.ones(5, bool),
         state=lambda: np.zeros(SHAPE, np.uint8),
         actions=SimpleNamespace(goal=lambda i, pose: (float(i), 0.0, 0.0)),
         obs=SimpleNamespace(pose=(0.0, 0.0, 0.0)),

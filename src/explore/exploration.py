@@ -221,6 +221,11 @@ class Episode:
         m = self.obs.map
         return self.actions.valid_mask(m.grid, m.resolution_m, m.origin_xy_m) & ~self.spent
 
+    def acting_mask(self, valid_only: bool) -> np.ndarray:
+        """bool [n]: what a greedy host lets an agent pick: valid targets only, or (for an agent
+        trained without masks) every action that is not spent."""
+        return self.valid_mask() if valid_only else ~self.spent
+
     def rho(self) -> float | None:
         if self.truth_area_m2 is None:
             return None

@@ -174,7 +174,7 @@ class AgentPolicy:
         pass
 
     def goal(self, episode: Episode) -> Goal | None:
-        mask = episode.valid_mask() if self.agent.cfg.actions.mask_invalid else ~episode.spent
+        mask = episode.acting_mask(self.agent.cfg.actions.mask_invalid)
         action = self.agent.act(episode.state(), mask, greedy=True)
         return episode.actions.goal(action, episode.obs.pose)
 

@@ -230,10 +230,9 @@ class Run:
             return self.policy.goal(slot.episode)
         # Deployed, a decision is never spent on a goal in a wall or beyond the map; acting
         # greedily, never on a spent goal (see ActionConfig.spent_gain_nat_m2).
-        if self.cfg.actions.mask_invalid or self.opt.mode == "deploy":
-            mask = slot.episode.valid_mask()
-        else:
-            mask = None if self.training else ~slot.episode.spent
+        valid_only = self.cfg.actions.mask_invalid or self.opt.mode == "deploy"
+        exploring = self.training and not valid_only  # epsilon-greedy over every action
+        mask = None if exploring else slot.episode.acting_mask(valid_only)
         return self.agent.act(slot.state, mask, greedy=not self.training)
 
     def _decide(self, slot: _Slot) -> None:

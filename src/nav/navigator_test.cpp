@@ -33,17 +33,20 @@ NavigatorOptions Options() {
   return o;
 }
 
-// Moves the robot by the navigator's commands at 10 Hz (a perfect base) until the goal ends.
-CycleResult Drive(Navigator& nav, Pose2* robot, double* t, int max_cycles = 400) {
+// Moves the robot by the navigator's commands at 10 Hz (a perfect base) until the goal ends or
+// max_cycles have run (then the last, still active, result); bumped: the contact it reports.
+CycleResult Drive(Navigator& nav, Pose2* robot, double* t, int max_cycles = 400,
+                  bool bumped = false) {
   Twist2 velocity;
+  CycleResult r;
   for (int i = 0; i < max_cycles; ++i) {
-    const CycleResult r = nav.Cycle(*t, *robot, velocity, false);
+    r = nav.Cycle(*t, *robot, velocity, bumped);
     if (r.state != GoalState::kActive) return r;
     *robot = Compose(*robot, Pose2{0.1 * r.cmd.vx, 0.1 * r.cmd.vy, 0.1 * r.cmd.wz});
     velocity = r.cmd;
     *t += 0.1;
   }
-  return {};
+  return r;
 }
 
 TEST(Navigator, FootprintCirclesCoverTheHullAndSetTheInscribedRadius) {
@@ -141,14 +144,8 @@ TEST(Navigator, ALongerPlanAfterAMapChangeIsNotALackOfProgress) {
   Pose2 robot{0.5, 0.6, 0.0};
   double t = 0.0;
   nav.SetGoal({3.3, 0.6, 0.0}, t);
-  Twist2 velocity;
-  for (int i = 0; i < 10; ++i) {  // 1 s towards the goal
-    const CycleResult r = nav.Cycle(t, robot, velocity, false);
-    ASSERT_EQ(r.state, GoalState::kActive) << r.message;
-    robot = Compose(robot, Pose2{0.1 * r.cmd.vx, 0.1 * r.cmd.vy, 0.1 * r.cmd.wz});
-    velocity = r.cmd;
-    t += 0.1;
-  }
+  const CycleResult first = Drive(nav, &robot, &t, 10);  // 1 s towards the goal
+  ASSERT_EQ(first.state, GoalState::kActive) << first.message;
   grid::GridMap walled = Room(false);
   for (int y = 0; y < 30; ++y) {  // x = 2.0 .. 2.1 m, from the bottom wall up to y = 1.5 m
     for (int x = 40; x < 42; ++x) walled.cells[static_cast<size_t>(y) * walled.width + x] = 100;
@@ -167,14 +164,8 @@ TEST(Navigator, ARobotAgainstAWallBacksAwayAndGoesOn) {
   Pose2 robot{1.0, 0.15, 0.0};
   double t = 0.0;
   nav.SetGoal({3.0, 1.0, 0.0}, t);
-  Twist2 velocity;
-  for (int i = 0; i < 3; ++i) {  // still in contact while it moves off
-    const CycleResult r = nav.Cycle(t, robot, velocity, true);
-    ASSERT_EQ(r.state, GoalState::kActive) << r.message;
-    robot = Compose(robot, Pose2{0.1 * r.cmd.vx, 0.1 * r.cmd.vy, 0.1 * r.cmd.wz});
-    velocity = r.cmd;
-    t += 0.1;
-  }
+  const CycleResult off = Drive(nav, &robot, &t, 3, /*bumped=*/true);  // still in contact
+  ASSERT_EQ(off.state, GoalState::kActive) << off.message;
   EXPECT_GT(robot.y, 0.15);
   const CycleResult r = Drive(nav, &robot, &t);
   EXPECT_EQ(r.state, GoalState::kSucceeded) << r.message;

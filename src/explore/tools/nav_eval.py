@@ -122,6 +122,7 @@ def main(argv: list[str] | None = None) -> int:
             if time.monotonic() > deadline:
                 print("nav_eval: move_base or /ground_truth did not come up", file=sys.stderr)
                 return 1
+            time.sleep(0.05)  # the server is up: do not spin while the first pose is on its way
         # The map frame: the world itself with the ground-truth map; with SLAM, the robot's pose
         # when the SLAM started (its first keyframe), read off while the robot still stands.
         world_to_map = _core.Pose2()

@@ -158,7 +158,14 @@ void BindSlam(py::module_& m) {
       .def_readonly("loop_attempts", &SlamStats::loop_attempts)
       .def_readonly("loop_rejections", &SlamStats::loop_rejections)
       .def_readonly("optimizations", &SlamStats::optimizations)
-      .def_readonly("last_response", &SlamStats::last_response);
+      .def_readonly("near_chain_attempts", &SlamStats::near_chain_attempts)
+      .def_readonly("last_response", &SlamStats::last_response)
+      .def_readonly("tracking_s", &SlamStats::tracking_s)
+      .def_readonly("sequential_s", &SlamStats::sequential_s)
+      .def_readonly("near_chain_s", &SlamStats::near_chain_s)
+      .def_readonly("loop_s", &SlamStats::loop_s)
+      .def_readonly("optimize_s", &SlamStats::optimize_s)
+      .def_readonly("local_map_s", &SlamStats::local_map_s);
 
   py::class_<ScanReference>(s, "ScanReference")
       .def_readonly("keyframe", &ScanReference::keyframe)

@@ -1,31 +1,10 @@
 #include "explore/env/explore_env.hpp"
 
-#include <algorithm>
-#include <chrono>
 #include <cmath>
 
+#include "explore/common/scoped_timer.hpp"
+
 namespace explore::env {
-namespace {
-
-/// Adds the wall time of its scope to a counter, seconds.
-class ScopedTimer {
- public:
-  /// Adds the scope's wall time to *total and, if given, raises *longest to it.
-  explicit ScopedTimer(double* total, double* longest = nullptr)
-      : total_(total), longest_(longest), start_(std::chrono::steady_clock::now()) {}
-  ~ScopedTimer() {
-    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
-    *total_ += s;
-    if (longest_) *longest_ = std::max(*longest_, s);
-  }
-
- private:
-  double* total_;
-  double* longest_;
-  std::chrono::steady_clock::time_point start_;
-};
-
-}  // namespace
 
 ExploreEnvOptions WithRobot(ExploreEnvOptions o) {
   nav::ApplyFootprint(o.sim.robot.footprint, &o.nav);

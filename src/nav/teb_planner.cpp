@@ -236,7 +236,7 @@ void TebPlanner::Optimize(const Twist2& velocity, const std::vector<Eigen::Vecto
     }
   }
   ceres::Solver::Options options;
-  options.linear_solver_type = ceres::DENSE_QR;
+  options.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
   options.max_num_iterations = o.max_iterations;
   options.max_solver_time_in_seconds = o.time_budget_s > 0.0 ? o.time_budget_s : 1e9;
   // The hinge penalties make the cost piecewise: small relative steps are normal, not a sign of

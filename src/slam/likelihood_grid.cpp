@@ -49,28 +49,50 @@ LikelihoodGrid LikelihoodGrid::Build(const std::vector<Eigen::Vector2f>& world_p
   return g;
 }
 
-LikelihoodGrid LikelihoodGrid::MaxPooled(int factor) const {
-  LikelihoodGrid g;
-  g.resolution_m_ = resolution_m_ * factor;
-  g.origin_m_ = origin_m_;
-  g.width_ = (width_ + factor - 1) / factor;
-  g.height_ = (height_ + factor - 1) / factor;
-  g.cells_.assign(static_cast<size_t>(g.width_) * g.height_, 0);
-  // Rows first (whole rows, which vectorise), then the columns of the pooled row, so no index
-  // is divided per source cell: local maps have about a million cells.
-  std::vector<uint8_t> pooled_rows(width_);
-  for (int yc = 0; yc < g.height_; ++yc) {
-    const int y0 = yc * factor, y1 = std::min(height_, y0 + factor);
-    std::copy_n(cells_.data() + static_cast<size_t>(y0) * width_, width_, pooled_rows.data());
-    for (int y = y0 + 1; y < y1; ++y) {
-      const uint8_t* src = cells_.data() + static_cast<size_t>(y) * width_;
-      for (int x = 0; x < width_; ++x) pooled_rows[x] = std::max(pooled_rows[x], src[x]);
+namespace {
+
+// out[i] = max(in[i + lo], ..., in[i + lo + factor - 1]) over the indices in [0, n): the sliding
+// window of one row, as element-wise maxima of shifted copies (which vectorise).
+void SlidingMax(const uint8_t* in, int n, int factor, int lo, uint8_t* out) {
+  std::fill(out, out + n, uint8_t{0});
+  for (int k = lo; k < lo + factor; ++k) {
+    const int a = std::max(0, -k), b = std::min(n, n - k);
+    for (int i = a; i < b; ++i) out[i] = std::max(out[i], in[i + k]);
+  }
+}
+
+}  // namespace
+
+CoarseGrid CoarseGrid::Build(const LikelihoodGrid& fine, int factor) {
+  CoarseGrid g;
+  g.factor_ = std::max(1, factor);
+  const int f = g.factor_, w = fine.width(), h = fine.height();
+  g.sub_width_ = (w + f - 1) / f;
+  g.sub_height_ = (h + f - 1) / f;
+  const size_t sub_size = static_cast<size_t>(g.sub_width_) * g.sub_height_;
+  g.cells_.assign(sub_size * f * f, 0);
+  if (w == 0 || h == 0) return g;
+  const int lo = -(f / 2);
+  // Separable: the maximum over rows, then over columns of that.
+  std::vector<uint8_t> rows(static_cast<size_t>(w) * h);
+  for (int y = 0; y < h; ++y) {
+    SlidingMax(fine.cells().data() + static_cast<size_t>(y) * w, w, f, lo,
+               rows.data() + static_cast<size_t>(y) * w);
+  }
+  // Columns: row y takes the element-wise maximum of rows [y + lo, y + lo + f), then its
+  // cells go to the sub-grids of their x phase.
+  std::vector<uint8_t> row(w);
+  for (int y = 0; y < h; ++y) {
+    const int a = std::max(0, y + lo), b = std::min(h, y + lo + f);
+    std::fill(row.begin(), row.end(), uint8_t{0});
+    for (int k = a; k < b; ++k) {
+      const uint8_t* src = rows.data() + static_cast<size_t>(k) * w;
+      for (int x = 0; x < w; ++x) row[x] = std::max(row[x], src[x]);
     }
-    uint8_t* dst = g.cells_.data() + static_cast<size_t>(yc) * g.width_;
-    for (int xc = 0, x = 0; xc < g.width_; ++xc) {
-      uint8_t m = 0;
-      for (const int end = std::min(width_, x + factor); x < end; ++x) m = std::max(m, pooled_rows[x]);
-      dst[xc] = m;
+    for (int px = 0; px < f; ++px) {
+      uint8_t* dst = g.cells_.data() + static_cast<size_t>((y % f) * f + px) * sub_size +
+                     static_cast<size_t>(y / f) * g.sub_width_;
+      for (int bx = 0, x = px; x < w; ++bx, x += f) dst[bx] = row[x];
     }
   }
   return g;

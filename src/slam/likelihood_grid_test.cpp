@@ -8,30 +8,65 @@
 namespace explore::slam {
 namespace {
 
-TEST(LikelihoodGrid, MaxPooledCellsAreTheMaximaOfTheCellsTheyCover) {
-  // Sizes that the factors do not divide, so the last row and column cover fewer cells.
+// 12 random points in [x0, x0 + dx] x [y0, y0 + dy] on a grid over [0, 0.43] x [0, 0.27] (a
+// size that the factors do not divide, so the last sub-grid rows and columns are partial).
+LikelihoodGrid RandomGrid(float x0, float y0, float dx, float dy) {
   std::mt19937 rng(5);
   std::uniform_real_distribution<float> u(0.0f, 1.0f);
   std::vector<Eigen::Vector2f> points(12);
-  for (auto& p : points) p = {u(rng) * 0.43f, u(rng) * 0.27f};
-  const LikelihoodGrid fine =
-      LikelihoodGrid::Build(points, {0.0, 0.0}, {0.43, 0.27}, 0.02, 0.03);
+  for (auto& p : points) p = {x0 + u(rng) * dx, y0 + u(rng) * dy};
+  return LikelihoodGrid::Build(points, {0.0, 0.0}, {0.43, 0.27}, 0.02, 0.03);
+}
+
+TEST(CoarseGrid, CellsAreTheMaximaOfTheFineCellsAroundThem) {
+  const LikelihoodGrid fine = RandomGrid(0.0f, 0.0f, 0.43f, 0.27f);
   ASSERT_EQ(fine.width(), 22);
   ASSERT_EQ(fine.height(), 14);
   for (int factor : {1, 3, 4}) {
-    const LikelihoodGrid coarse = fine.MaxPooled(factor);
-    ASSERT_EQ(coarse.width(), (22 + factor - 1) / factor);
-    ASSERT_EQ(coarse.height(), (14 + factor - 1) / factor);
-    EXPECT_DOUBLE_EQ(coarse.resolution_m(), 0.02 * factor);
-    for (int yc = 0; yc < coarse.height(); ++yc) {
-      for (int xc = 0; xc < coarse.width(); ++xc) {
+    const CoarseGrid coarse = CoarseGrid::Build(fine, factor);
+    ASSERT_EQ(coarse.sub_width(), (22 + factor - 1) / factor);
+    ASSERT_EQ(coarse.sub_height(), (14 + factor - 1) / factor);
+    const int lo = -(factor / 2);
+    for (int y = 0; y < 14; ++y) {
+      for (int x = 0; x < 22; ++x) {
         uint8_t m = 0;
-        for (int y = yc * factor; y < std::min(14, (yc + 1) * factor); ++y) {
-          for (int x = xc * factor; x < std::min(22, (xc + 1) * factor); ++x) {
-            m = std::max(m, fine.at(x, y));
+        for (int v = std::max(0, y + lo); v < std::min(14, y + lo + factor); ++v) {
+          for (int u = std::max(0, x + lo); u < std::min(22, x + lo + factor); ++u) {
+            m = std::max(m, fine.at(u, v));
           }
         }
-        EXPECT_EQ(coarse.at(xc, yc), m) << "factor " << factor << " cell " << xc << "," << yc;
+        EXPECT_EQ(coarse.at(x, y), m) << "factor " << factor << " cell " << x << "," << y;
+      }
+    }
+  }
+}
+
+TEST(CoarseGrid, ScoresBoundTheFineScoresOfTheTranslationsTheyCover) {
+  // The property the coarse-to-fine search relies on: points at fine cells c_k, coarse score at
+  // a translation t >= fine score at t + d for each d in [-f/2, f - f/2)^2. The field is zero
+  // near the grid's edges (as the matcher's grids are), where the coarse cells outside are
+  // not stored.
+  const LikelihoodGrid fine = RandomGrid(0.13f, 0.121f, 0.15f, 0.017f);
+  const int factor = 4, lo = -(factor / 2);
+  const CoarseGrid coarse = CoarseGrid::Build(fine, factor);
+  std::mt19937 rng(3);
+  std::uniform_int_distribution<int> ux(0, 21), uy(0, 13);
+  std::vector<std::pair<int, int>> cells(30);
+  for (auto& c : cells) c = {ux(rng), uy(rng)};
+  auto fine_at = [&](int x, int y) { return x < 0 || y < 0 || x >= 22 || y >= 14 ? 0 : fine.at(x, y); };
+  auto coarse_at = [&](int x, int y) {
+    return x < 0 || y < 0 || x >= 22 || y >= 14 ? 0 : coarse.at(x, y);
+  };
+  for (int ty = -8; ty <= 8; ty += factor) {
+    for (int tx = -8; tx <= 8; tx += factor) {
+      int bound = 0;
+      for (const auto& [x, y] : cells) bound += coarse_at(x + tx, y + ty);
+      for (int dy = lo; dy < lo + factor; ++dy) {
+        for (int dx = lo; dx < lo + factor; ++dx) {
+          int score = 0;
+          for (const auto& [x, y] : cells) score += fine_at(x + tx + dx, y + ty + dy);
+          EXPECT_LE(score, bound) << tx << "," << ty << " + " << dx << "," << dy;
+        }
       }
     }
   }

@@ -23,55 +23,104 @@ inline int FloorToInt(double v) {
   return i - (v < i);
 }
 
-// ScoreWindow for a window of kSide cells (kSide 0: any, 2 half + 1). A compile-time side
-// lets the compiler unroll and vectorise the rows of the usual 5-, 7- and 9-cell windows.
+inline int FloorDiv(int v, int d) {
+  const int q = v / d;
+  return q - (v - q * d < 0);
+}
+
+// Adds cells[(cy + lo + j) * w + cx + lo + i] to out[j * side + i] for every i, j in [0, side)
+// whose cell lies in the w x h grid. A compile-time side (kSide > 0) lets the compiler unroll
+// and vectorise the rows of the usual windows.
 template <int kSide>
-void ScoreWindowOf(const LikelihoodGrid& grid, const std::vector<Eigen::Vector2f>& points,
-                   double yaw, const Eigen::Vector2d& centre, int half, int* out) {
-  const int side = kSide > 0 ? kSide : 2 * half + 1;
-  const double c = std::cos(yaw), s = std::sin(yaw);
-  const double inv = 1.0 / grid.resolution_m();
-  const int w = grid.width(), h = grid.height();
-  const uint8_t* cells = grid.cells().data();
-  for (const Eigen::Vector2f& p : points) {
-    const double x = c * p.x() - s * p.y() + centre.x();
-    const double y = s * p.x() + c * p.y() + centre.y();
-    const int cx = FloorToInt((x - grid.origin_m().x()) * inv);
-    const int cy = FloorToInt((y - grid.origin_m().y()) * inv);
-    if (cx + half < 0 || cy + half < 0 || cx - half >= w || cy - half >= h) continue;
-    // Near the grid's edge only the part of the window inside it counts.
-    const int i0 = std::max(-half, -cx), i1 = std::min(half, w - 1 - cx);
-    const int j0 = std::max(-half, -cy), j1 = std::min(half, h - 1 - cy);
-    if (i1 - i0 + 1 == side && j1 - j0 + 1 == side) {
-      const uint8_t* row = cells + static_cast<size_t>(cy - half) * w + (cx - half);
-      for (int j = 0; j < side; ++j, row += w) {
-        int* dst = out + j * side;
-        for (int i = 0; i < side; ++i) dst[i] += row[i];
-      }
-      continue;
+inline void AddWindow(const uint8_t* cells, int w, int h, int cx, int cy, int lo, int side_arg,
+                      int* out) {
+  const int side = kSide > 0 ? kSide : side_arg;
+  const int x0 = cx + lo, y0 = cy + lo;
+  if (x0 + side <= 0 || y0 + side <= 0 || x0 >= w || y0 >= h) return;
+  const uint8_t* first = cells + static_cast<ptrdiff_t>(y0) * w + x0;
+  if (x0 >= 0 && y0 >= 0 && x0 + side <= w && y0 + side <= h) {
+    const uint8_t* row = first;
+    for (int j = 0; j < side; ++j, row += w) {
+      int* dst = out + j * side;
+      for (int i = 0; i < side; ++i) dst[i] += row[i];
     }
-    for (int j = j0; j <= j1; ++j) {
-      const uint8_t* row = cells + static_cast<size_t>(cy + j) * w + cx;
-      int* dst = out + (j + half) * side + half;
-      for (int i = i0; i <= i1; ++i) dst[i] += row[i];
-    }
+    return;
+  }
+  // Near the grid's edge only the part of the window inside it counts.
+  const int i0 = std::max(0, -x0), i1 = std::min(side, w - x0);
+  const int j0 = std::max(0, -y0), j1 = std::min(side, h - y0);
+  for (int j = j0; j < j1; ++j) {
+    const uint8_t* row = first + static_cast<ptrdiff_t>(j) * w;
+    int* dst = out + j * side;
+    for (int i = i0; i < i1; ++i) dst[i] += row[i];
   }
 }
 
-/// Sums of grid values of the points rotated by yaw and shifted by centre + (i, j) cells, for
-/// every i, j in [-half, half]: the lookup table of one candidate angle, slid over the window.
-/// scores has (2 half + 1)^2 entries, index (j + half) * (2 half + 1) + (i + half).
-void ScoreWindow(const LikelihoodGrid& grid, const std::vector<Eigen::Vector2f>& points,
-                 double yaw, const Eigen::Vector2d& centre, int half, std::vector<int>* scores) {
+// The fine cell of each scan point rotated by yaw and shifted by centre, handed to add(cx, cy).
+template <typename Add>
+void ForEachCell(const LikelihoodGrid& grid, const std::vector<Eigen::Vector2f>& points,
+                 double yaw, const Eigen::Vector2d& centre, Add&& add) {
+  const double c = std::cos(yaw), s = std::sin(yaw);
+  const double inv = 1.0 / grid.resolution_m();
+  for (const Eigen::Vector2f& p : points) {
+    const double x = c * p.x() - s * p.y() + centre.x();
+    const double y = s * p.x() + c * p.y() + centre.y();
+    add(FloorToInt((x - grid.origin_m().x()) * inv), FloorToInt((y - grid.origin_m().y()) * inv));
+  }
+}
+
+template <int kSide>
+void FineWindowOf(const LikelihoodGrid& grid, const std::vector<Eigen::Vector2f>& points,
+                  double yaw, const Eigen::Vector2d& centre, int lo, int side, int* out) {
+  const uint8_t* cells = grid.cells().data();
+  const int w = grid.width(), h = grid.height();
+  ForEachCell(grid, points, yaw, centre,
+              [&](int cx, int cy) { AddWindow<kSide>(cells, w, h, cx, cy, lo, side, out); });
+}
+
+/// Sums of fine grid values of the points rotated by yaw and shifted by centre + (lo + i,
+/// lo + j) cells, for every i, j in [0, side): the lookup table of one candidate angle, slid
+/// over a window. scores has side^2 entries, index j * side + i.
+void FineWindow(const LikelihoodGrid& grid, const std::vector<Eigen::Vector2f>& points,
+                double yaw, const Eigen::Vector2d& centre, int lo, int side,
+                std::vector<int>* scores) {
+  scores->assign(static_cast<size_t>(side) * side, 0);
+  int* out = scores->data();
+  switch (side) {
+    case 1: return FineWindowOf<1>(grid, points, yaw, centre, lo, side, out);
+    case 3: return FineWindowOf<3>(grid, points, yaw, centre, lo, side, out);
+    case 4: return FineWindowOf<4>(grid, points, yaw, centre, lo, side, out);
+    case 9: return FineWindowOf<9>(grid, points, yaw, centre, lo, side, out);
+    default: return FineWindowOf<0>(grid, points, yaw, centre, lo, side, out);
+  }
+}
+
+template <int kSide>
+void CoarseWindowOf(const CorrelationMap& map, const std::vector<Eigen::Vector2f>& points,
+                    double yaw, const Eigen::Vector2d& centre, int half, int* out) {
+  const CoarseGrid& coarse = map.coarse;
+  const int f = coarse.factor(), w = coarse.sub_width(), h = coarse.sub_height();
+  ForEachCell(map.fine, points, yaw, centre, [&](int cx, int cy) {
+    const int bx = FloorDiv(cx, f), by = FloorDiv(cy, f);
+    AddWindow<kSide>(coarse.phase(cx - bx * f, cy - by * f), w, h, bx, by, -half, 2 * half + 1,
+                     out);
+  });
+}
+
+/// Sums of coarse grid values of the points rotated by yaw and shifted by centre + (i f, j f)
+/// fine cells, for every i, j in [-half, half] (f the coarse factor): upper bounds of the fine
+/// sums over the f x f translations around each. scores has (2 half + 1)^2 entries, index
+/// (j + half) * (2 half + 1) + (i + half).
+void CoarseWindow(const CorrelationMap& map, const std::vector<Eigen::Vector2f>& points,
+                  double yaw, const Eigen::Vector2d& centre, int half, std::vector<int>* scores) {
   const int side = 2 * half + 1;
   scores->assign(static_cast<size_t>(side) * side, 0);
   int* out = scores->data();
   switch (side) {
-    case 1: return ScoreWindowOf<1>(grid, points, yaw, centre, half, out);
-    case 5: return ScoreWindowOf<5>(grid, points, yaw, centre, half, out);
-    case 7: return ScoreWindowOf<7>(grid, points, yaw, centre, half, out);
-    case 9: return ScoreWindowOf<9>(grid, points, yaw, centre, half, out);
-    default: return ScoreWindowOf<0>(grid, points, yaw, centre, half, out);
+    case 5: return CoarseWindowOf<5>(map, points, yaw, centre, half, out);
+    case 7: return CoarseWindowOf<7>(map, points, yaw, centre, half, out);
+    case 9: return CoarseWindowOf<9>(map, points, yaw, centre, half, out);
+    default: return CoarseWindowOf<0>(map, points, yaw, centre, half, out);
   }
 }
 
@@ -108,7 +157,7 @@ Pose2 Refine(const LikelihoodGrid& grid, const std::vector<Eigen::Vector2f>& poi
                                o.refine_rotation_weight}),
                            nullptr, pose);
   ceres::Solver::Options solver;
-  solver.linear_solver_type = ceres::DENSE_QR;
+  solver.linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;
   solver.max_num_iterations = o.refine_max_iterations;
   solver.num_threads = 1;
   solver.logging_type = ceres::SILENT;
@@ -141,7 +190,10 @@ CorrelationMap CorrelativeScanMatcher::BuildMap(const std::vector<Eigen::Vector2
                                                 const Eigen::Vector2d& max_m) const {
   CorrelationMap map;
   if (map_points_m.empty()) return map;
-  const double smear_reach = 3.0 * options_.smear_sigma_m + options_.resolution_m;
+  // Zero cells past the smear, at least factor / 2 deep: the coarse cells just outside the
+  // grid (not stored) then hold zero, so coarse scores bound fine ones up to the edge.
+  const double smear_reach =
+      3.0 * options_.smear_sigma_m + options_.resolution_m * (1 + std::max(1, options_.coarse_factor));
   Eigen::Vector2d lo = Eigen::Vector2d::Constant(std::numeric_limits<double>::max());
   Eigen::Vector2d hi = -lo;
   for (const Eigen::Vector2f& p : map_points_m) {
@@ -153,7 +205,7 @@ CorrelationMap CorrelativeScanMatcher::BuildMap(const std::vector<Eigen::Vector2
   if ((hi - lo).minCoeff() <= 0.0) return map;
   map.fine = LikelihoodGrid::Build(map_points_m, lo, hi, options_.resolution_m,
                                    options_.smear_sigma_m);
-  map.coarse = map.fine.MaxPooled(std::max(1, options_.coarse_factor));
+  map.coarse = CoarseGrid::Build(map.fine, std::max(1, options_.coarse_factor));
   return map;
 }
 
@@ -178,14 +230,13 @@ MatchResult CorrelativeScanMatcher::Match(const CorrelationMap& map,
   result.pose = guess;
   if (map.empty() || scan_points_m.empty()) return result;
   const LikelihoodGrid& fine = map.fine;
-  const LikelihoodGrid& coarse = map.coarse;
   // The map fixes the cell sizes (it may come from a matcher with other search settings).
   const double res = fine.resolution_m();
-  const int factor = std::max(1, static_cast<int>(std::lround(coarse.resolution_m() / res)));
-  const double coarse_res = coarse.resolution_m();
+  const int factor = map.coarse.factor();
+  const double coarse_res = factor * res;
   const Eigen::Vector2d g(guess.x, guess.y);
 
-  // Coarse: every angle of the window, translations at coarse-cell steps.
+  // Coarse: every angle of the window, translations in steps of factor fine cells.
   const std::vector<Eigen::Vector2f> coarse_points =
       o.coarse_point_spacing_m > 0.0 ? VoxelFilter(scan_points_m, o.coarse_point_spacing_m)
                                      : scan_points_m;
@@ -200,7 +251,7 @@ MatchResult CorrelativeScanMatcher::Match(const CorrelationMap& map,
   candidates.reserve(static_cast<size_t>(2 * n_coarse_angles + 1) * side_c * side_c);
   for (int a = -n_coarse_angles; a <= n_coarse_angles; ++a) {
     const double dyaw = a * o.coarse_angle_step_rad;
-    ScoreWindow(coarse, coarse_points, guess.yaw + dyaw, g, half_c, &scores);
+    CoarseWindow(map, coarse_points, guess.yaw + dyaw, g, half_c, &scores);
     for (int j = -half_c; j <= half_c; ++j) {
       for (int i = -half_c; i <= half_c; ++i) {
         const double response = scores[(j + half_c) * side_c + i + half_c] * coarse_norm;
@@ -239,9 +290,9 @@ MatchResult CorrelativeScanMatcher::Match(const CorrelationMap& map,
                       return std::tie(r.score, l.x, l.y, l.yaw) < std::tie(l.score, r.x, r.y, r.yaw);
                     });
 
-  // Fine: around each coarse candidate, fine cells and fine angles.
-  const int half_f = factor;
-  const int side_f = 2 * half_f + 1;
+  // Fine: the factor x factor fine translations each coarse candidate bounds, at fine angles.
+  const int lo_f = -(factor / 2);
+  const int side_f = factor;
   const int n_fine_angles =
       std::max(0, static_cast<int>(std::round(o.coarse_angle_step_rad / o.fine_angle_step_rad)));
   const std::vector<Eigen::Vector2f> fine_points =
@@ -254,11 +305,11 @@ MatchResult CorrelativeScanMatcher::Match(const CorrelationMap& map,
     const Candidate& c = candidates[k];
     for (int a = -n_fine_angles; a <= n_fine_angles; ++a) {
       const double yaw = c.yaw + a * o.fine_angle_step_rad;
-      ScoreWindow(fine, fine_points, yaw, Eigen::Vector2d(c.x, c.y), half_f, &scores);
-      for (int j = -half_f; j <= half_f; ++j) {
-        for (int i = -half_f; i <= half_f; ++i) {
-          const double response = scores[(j + half_f) * side_f + i + half_f] * fine_norm;
-          const double x = c.x + i * res, y = c.y + j * res;
+      FineWindow(fine, fine_points, yaw, Eigen::Vector2d(c.x, c.y), lo_f, side_f, &scores);
+      for (int j = 0; j < side_f; ++j) {
+        for (int i = 0; i < side_f; ++i) {
+          const double response = scores[j * side_f + i] * fine_norm;
+          const double x = c.x + (lo_f + i) * res, y = c.y + (lo_f + j) * res;
           const double score =
               penalize ? response * Penalty(x - guess.x, y - guess.y, yaw - guess.yaw) : response;
           if (score > best.score) best = {score, response, x, y, yaw};
@@ -273,12 +324,15 @@ MatchResult CorrelativeScanMatcher::Match(const CorrelationMap& map,
   // Covariance from the spread of near-best responses (Karto): positions at the best heading,
   // then headings at the best position, each weighted by its response.
   const double floor_score = best.score - o.covariance_response_drop;
-  ScoreWindow(fine, fine_points, best.yaw, Eigen::Vector2d(best.x, best.y), half_f, &scores);
+  const int half_cov = factor;
+  const int side_cov = 2 * half_cov + 1;
+  FineWindow(fine, fine_points, best.yaw, Eigen::Vector2d(best.x, best.y), -half_cov, side_cov,
+             &scores);
   double norm = 0.0, sxx = 0.0, sxy = 0.0, syy = 0.0;
-  for (int j = -half_f; j <= half_f; ++j) {
-    for (int i = -half_f; i <= half_f; ++i) {
+  for (int j = -half_cov; j <= half_cov; ++j) {
+    for (int i = -half_cov; i <= half_cov; ++i) {
       const double dx = i * res, dy = j * res;
-      double score = scores[(j + half_f) * side_f + i + half_f] * fine_norm;
+      double score = scores[(j + half_cov) * side_cov + i + half_cov] * fine_norm;
       if (penalize) score *= Penalty(best.x + dx - guess.x, best.y + dy - guess.y, best.yaw - guess.yaw);
       if (score < floor_score) continue;
       norm += score;
@@ -292,7 +346,7 @@ MatchResult CorrelativeScanMatcher::Match(const CorrelationMap& map,
   const int n_cov_angles = 2 * n_fine_angles;
   for (int a = -n_cov_angles; a <= n_cov_angles; ++a) {
     const double da = a * o.fine_angle_step_rad;
-    ScoreWindow(fine, fine_points, best.yaw + da, Eigen::Vector2d(best.x, best.y), 0, &single);
+    FineWindow(fine, fine_points, best.yaw + da, Eigen::Vector2d(best.x, best.y), 0, 1, &single);
     double score = single[0] * fine_norm;
     if (penalize) score *= Penalty(best.x - guess.x, best.y - guess.y, best.yaw + da - guess.yaw);
     if (score < floor_score) continue;

@@ -12,6 +12,8 @@
 #include <Eigen/Eigenvalues>
 #include <Eigen/LU>
 
+#include "explore/common/scoped_timer.hpp"
+
 namespace explore::slam {
 namespace {
 
@@ -96,6 +98,7 @@ bool Slam::AddScan(const LaserScan& scan, const Pose2& odom_pose) {
   if (!selector_.IsKeyframe(odom_pose)) {
     Pose2 pose = prediction;
     if (options_.track_scans && !local_map_.empty()) {
+      ScopedTimer timer(&stats_.tracking_s);
       const MatchResult m = tracking_matcher_.Match(local_map_, points.points_m, prediction, true);
       ++stats_.tracked_scans;
       if (m.response >= options_.min_tracking_response) {
@@ -110,16 +113,31 @@ bool Slam::AddScan(const LaserScan& scan, const Pose2& odom_pose) {
   keyframes_.push_back({scan.stamp_s, odom_pose, std::move(points)});
   const int id = graph_.AddNode(prediction);
   if (id > 0) {
-    AddSequentialEdge(id, prediction);
-    if (options_.link_near_chains) LinkNearChains(id);
-    if (options_.close_loops && CloseLoops(id)) {
+    {
+      ScopedTimer timer(&stats_.sequential_s);
+      AddSequentialEdge(id, prediction);
+    }
+    if (options_.link_near_chains) {
+      ScopedTimer timer(&stats_.near_chain_s);
+      LinkNearChains(id);
+    }
+    bool closed = false;
+    if (options_.close_loops) {
+      ScopedTimer timer(&stats_.loop_s);
+      closed = CloseLoops(id);
+    }
+    if (closed) {
+      ScopedTimer timer(&stats_.optimize_s);
       graph_.Optimize();
       ++stats_.optimizations;
     }
   }
   selector_.Accept(odom_pose);
   ++stats_.keyframes;
-  RebuildLocalMap(id);
+  {
+    ScopedTimer timer(&stats_.local_map_s);
+    RebuildLocalMap(id);
+  }
   FinishScan(graph_.pose(id), odom_pose);
   return true;
 }
@@ -243,6 +261,7 @@ void Slam::LinkNearChains(int id) {
       done[k] = 1;
     }
     if (static_cast<int>(chain.size()) < options_.link_min_chain_size) continue;
+    ++stats_.near_chain_attempts;
     const MatchResult m =
         sequential_matcher_.Match(WorldPoints(chain), keyframes_[id].scan.points_m, pose, false);
     if (m.response < options_.link_min_response) continue;

@@ -24,10 +24,6 @@ class LikelihoodGrid {
                               const Eigen::Vector2d& min_m, const Eigen::Vector2d& max_m,
                               double resolution_m, double smear_sigma_m);
 
-  /// A grid with cells factor times larger, each the maximum of the cells it covers, so that its
-  /// response bounds the response of this grid anywhere inside a coarse cell.
-  LikelihoodGrid MaxPooled(int factor) const;
-
   int width() const { return width_; }
   int height() const { return height_; }
   double resolution_m() const { return resolution_m_; }
@@ -45,6 +41,43 @@ class LikelihoodGrid {
   int height_ = 0;
   double resolution_m_ = 0.0;
   Eigen::Vector2d origin_m_ = Eigen::Vector2d::Zero();
+  std::vector<uint8_t> cells_;
+};
+
+/// The coarse level of the correlative search (the precomputation grid of Olson's
+/// multi-resolution matcher and Cartographer's branch and bound): at the fine grid's resolution,
+/// cell (x, y) holds the maximum of the f x f fine cells [x - f/2, x - f/2 + f) x
+/// [y - f/2, y - f/2 + f). A scan's score on it at a translation therefore bounds its fine score at
+/// each of the f x f fine translations around that one, so a coarse search in steps of f cells
+/// followed by a fine search of f x f cells per candidate sees every translation.
+/// Stored as f^2 sub-grids, one per phase (x mod f, y mod f), each f times coarser, so that the
+/// translations in steps of f cells of one scan point read consecutive cells.
+class CoarseGrid {
+ public:
+  CoarseGrid() = default;
+  /// factor >= 1; cells outside the fine grid count as 0.
+  static CoarseGrid Build(const LikelihoodGrid& fine, int factor);
+
+  int factor() const { return factor_; }
+  /// Size of each phase's sub-grid: ceil(fine size / factor).
+  int sub_width() const { return sub_width_; }
+  int sub_height() const { return sub_height_; }
+  /// The sub-grid of phase (px, py), row-major: its cell (bx, by) is the coarse value of fine
+  /// cell (bx f + px, by f + py).
+  const uint8_t* phase(int px, int py) const {
+    return cells_.data() + static_cast<size_t>(py * factor_ + px) * sub_width_ * sub_height_;
+  }
+  /// The coarse value of fine cell (x, y) (inside the fine grid).
+  uint8_t at(int x, int y) const {
+    return phase(x % factor_, y % factor_)[static_cast<size_t>(y / factor_) * sub_width_ +
+                                          x / factor_];
+  }
+  bool empty() const { return cells_.empty(); }
+
+ private:
+  int factor_ = 1;
+  int sub_width_ = 0;
+  int sub_height_ = 0;
   std::vector<uint8_t> cells_;
 };
 

@@ -18,7 +18,9 @@ struct CorrelativeScanMatcherOptions {
   double search_angle_rad = 0.349;
   /// Cell size of the fine likelihood grid, metres.
   double resolution_m = 0.02;
-  /// The coarse grid's cells are coarse_factor x coarse_factor fine cells (max-pooled).
+  /// The coarse search steps coarse_factor fine cells; its grid holds the maximum of the
+  /// coarse_factor x coarse_factor fine cells around each cell (CoarseGrid), so that the fine
+  /// search of coarse_factor x coarse_factor cells per candidate misses no translation.
   int coarse_factor = 4;
   /// Angular step of the coarse search, radians.
   double coarse_angle_step_rad = 0.00873;
@@ -68,11 +70,11 @@ struct MatchResult {
   Eigen::Matrix2d coarse_covariance = Eigen::Matrix2d::Identity();
 };
 
-/// The fine likelihood grid of a set of map points and its max-pooled coarse copy, built once
-/// and matched against many times (the scans between two keyframes).
+/// The fine likelihood grid of a set of map points and its coarse bound, built once and matched
+/// against many times (the scans between two keyframes).
 struct CorrelationMap {
   LikelihoodGrid fine;
-  LikelihoodGrid coarse;
+  CoarseGrid coarse;
   bool empty() const { return fine.empty(); }
 };
 

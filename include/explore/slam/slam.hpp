@@ -105,7 +105,15 @@ struct SlamStats {
   int loop_attempts = 0;
   int loop_rejections = 0;    ///< loop matches that passed the response gates but not consistency
   int optimizations = 0;
+  int near_chain_attempts = 0;///< near chains matched (links are those that passed)
   double last_response = 0.0; ///< response of the latest sequential match
+  // Wall time by stage, seconds (profiling only).
+  double tracking_s = 0.0;    ///< matching non-keyframe scans
+  double sequential_s = 0.0;  ///< matching keyframes against the running buffer
+  double near_chain_s = 0.0;  ///< matching near chains
+  double loop_s = 0.0;        ///< loop proposals and their checks
+  double optimize_s = 0.0;    ///< pose graph optimisations
+  double local_map_s = 0.0;   ///< rebuilding the running buffer's grid
 };
 
 /// The SLAM core. Not thread-safe; deterministic for the same input.

@@ -6,6 +6,31 @@
 #include "explore/slam/scan.hpp"
 
 namespace explore::slam {
+namespace {
+
+// w[i] = exp(-(u0 + i r)^2 a) for i in [0, w.size()), by the recurrence w[i + 1] = w[i] q[i],
+// q[i] = exp(-(2 u0 r + (2 i + 1) r^2) a), q[i + 1] = q[i] c, c = exp(-2 r^2 a).
+void GaussianRow(double u0, double r, double a, double c, std::vector<double>* w) {
+  double g = std::exp(-u0 * u0 * a);
+  double q = std::exp(-(2.0 * u0 * r + r * r) * a);
+  for (double& v : *w) {
+    v = g;
+    g *= q;
+    q *= c;
+  }
+}
+
+// out[i] = max(in[i + lo], ..., in[i + lo + factor - 1]) over the indices in [0, n): the sliding
+// window of one row, as element-wise maxima of shifted copies (which vectorise).
+void SlidingMax(const uint8_t* in, int n, int factor, int lo, uint8_t* out) {
+  std::fill(out, out + n, uint8_t{0});
+  for (int k = lo; k < lo + factor; ++k) {
+    const int a = std::max(0, -k), b = std::min(n, n - k);
+    for (int i = a; i < b; ++i) out[i] = std::max(out[i], in[i + k]);
+  }
+}
+
+}  // namespace
 
 LikelihoodGrid LikelihoodGrid::Build(const std::vector<Eigen::Vector2f>& world_points_m,
                                      const Eigen::Vector2d& min_m, const Eigen::Vector2d& max_m,
@@ -23,18 +48,16 @@ LikelihoodGrid LikelihoodGrid::Build(const std::vector<Eigen::Vector2f>& world_p
   const int k = std::max(1, static_cast<int>(std::ceil(3.0 * smear_sigma_m / resolution_m)));
   const double inv_two_var = 1.0 / (2.0 * smear_sigma_m * smear_sigma_m);
   std::vector<double> ex(2 * k + 1), ey(2 * k + 1);
+  const double step = std::exp(-2.0 * resolution_m * resolution_m * inv_two_var);
   for (const Eigen::Vector2f& p : points) {
     const double fx = (p.x() - min_m.x()) / resolution_m;
     const double fy = (p.y() - min_m.y()) / resolution_m;
     const int cx = static_cast<int>(std::floor(fx)), cy = static_cast<int>(std::floor(fy));
     if (cx + k < 0 || cy + k < 0 || cx - k >= g.width_ || cy - k >= g.height_) continue;
-    // The Gaussian is separable: 2(2k+1) exponentials per point instead of (2k+1)^2.
-    for (int d = -k; d <= k; ++d) {
-      const double dx = (cx + d + 0.5 - fx) * resolution_m;
-      const double dy = (cy + d + 0.5 - fy) * resolution_m;
-      ex[d + k] = std::exp(-dx * dx * inv_two_var);
-      ey[d + k] = std::exp(-dy * dy * inv_two_var);
-    }
+    // The Gaussian is separable, and along each axis the cells' weights follow a recurrence, so
+    // a point costs four exponentials instead of (2k+1)^2.
+    GaussianRow((cx - k + 0.5 - fx) * resolution_m, resolution_m, inv_two_var, step, &ex);
+    GaussianRow((cy - k + 0.5 - fy) * resolution_m, resolution_m, inv_two_var, step, &ey);
     const int x0 = std::max(0, cx - k), x1 = std::min(g.width_ - 1, cx + k);
     const int y0 = std::max(0, cy - k), y1 = std::min(g.height_ - 1, cy + k);
     for (int y = y0; y <= y1; ++y) {
@@ -48,20 +71,6 @@ LikelihoodGrid LikelihoodGrid::Build(const std::vector<Eigen::Vector2f>& world_p
   }
   return g;
 }
-
-namespace {
-
-// out[i] = max(in[i + lo], ..., in[i + lo + factor - 1]) over the indices in [0, n): the sliding
-// window of one row, as element-wise maxima of shifted copies (which vectorise).
-void SlidingMax(const uint8_t* in, int n, int factor, int lo, uint8_t* out) {
-  std::fill(out, out + n, uint8_t{0});
-  for (int k = lo; k < lo + factor; ++k) {
-    const int a = std::max(0, -k), b = std::min(n, n - k);
-    for (int i = a; i < b; ++i) out[i] = std::max(out[i], in[i + k]);
-  }
-}
-
-}  // namespace
 
 CoarseGrid CoarseGrid::Build(const LikelihoodGrid& fine, int factor) {
   CoarseGrid g;

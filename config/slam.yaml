@@ -45,7 +45,7 @@ sequential_matcher:               # keyframe vs running buffer; also refines nea
   search_window_m: 0.3            # half-width of the translation window [m]
   search_angle_rad: 0.349         # half-width of the angular window (20 deg) [rad]
   resolution_m: 0.02              # fine likelihood grid cell [m]
-  coarse_factor: 4                # coarse cell = 4 fine cells, max-pooled [-]
+  coarse_factor: 4                # coarse step = 4 fine cells; its grid bounds the 4 x 4 fine cells around each [-]
   coarse_angle_step_rad: 0.00873  # coarse angular step (0.5 deg) [rad]
   fine_angle_step_rad: 0.00175    # fine angular step (0.1 deg) [rad]
   smear_sigma_m: 0.03             # Gaussian smear of map points in the grid [m]

@@ -591,7 +591,9 @@ def bench_env(quick: bool) -> Result:
     import rospy
 
     launch = config.PACKAGE_DIR / "launch" / "sim_nav.launch"
-    n_ros = max(5, n // 4)
+    # The ROS graph is the noisier of the two (several processes on two cores): half as many
+    # decisions as the core backend, not a quarter.
+    n_ros = max(5, n // 2)
     with launched(launch, {"world": world, "map": "slam", "seed": 1}):
         rospy.init_node("bench_env", anonymous=True, disable_signals=True)
         params = {k: d for k, (d, _) in PARAMS.items()}

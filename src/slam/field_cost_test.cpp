@@ -2,7 +2,10 @@
 
 #include <gtest/gtest.h>
 
+#include <random>
 #include <vector>
+
+#include <ceres/cubic_interpolation.h>
 
 namespace explore::slam {
 namespace {
@@ -26,8 +29,7 @@ TEST(FieldCost, LinearRampGivesHandComputedValues) {
   for (int y = 0; y < h; ++y) {
     for (int x = 0; x < w; ++x) cells[y * w + x] = static_cast<uint8_t>(5 * x);
   }
-  ceres::Grid2D<uint8_t, 1> grid(cells.data(), 0, h, 0, w);
-  const FieldCost::Interpolator interpolator(grid);
+  const FieldCost::Interpolator interpolator(cells.data(), w, h);
   const std::vector<Eigen::Vector2f> points = {{0.5f, 0.25f}};
   const double weight = 2.0;
   const FieldCost cost(&interpolator, &points, 0.0, 0.0, 1.0 / kRes, weight);
@@ -50,8 +52,7 @@ TEST(FieldCost, JacobianMatchesCentralDifferences) {
   }
   const LikelihoodGrid lg =
       LikelihoodGrid::Build(map, Eigen::Vector2d(-0.5, -0.5), Eigen::Vector2d(2.0, 2.0), 0.02, 0.03);
-  ceres::Grid2D<uint8_t, 1> grid(lg.cells().data(), 0, lg.height(), 0, lg.width());
-  const FieldCost::Interpolator interpolator(grid);
+  const FieldCost::Interpolator interpolator(lg.cells().data(), lg.width(), lg.height());
   const std::vector<Eigen::Vector2f> points = {{0.3f, 0.61f}, {0.95f, 0.2f}, {1.05f, 0.45f}};
   const FieldCost cost(&interpolator, &points, lg.origin_m().x(), lg.origin_m().y(),
                        1.0 / lg.resolution_m(), 0.7);
@@ -73,6 +74,28 @@ TEST(FieldCost, JacobianMatchesCentralDifferences) {
     }
   }
   EXPECT_GT(std::abs(j[0]) + std::abs(j[4]), 0.05);  // the points sit on slopes of the smear
+}
+
+TEST(BicubicGrid, EqualsCeresBiCubicInterpolatorToTheBit) {
+  // Inside, at the edges and outside (clamped), on a grid of random bytes.
+  const int w = 13, h = 9;
+  std::mt19937 rng(11);
+  std::uniform_int_distribution<int> byte(0, 255);
+  std::vector<uint8_t> cells(w * h);
+  for (uint8_t& v : cells) v = static_cast<uint8_t>(byte(rng));
+  const ceres::Grid2D<uint8_t, 1> grid(cells.data(), 0, h, 0, w);
+  const ceres::BiCubicInterpolator<ceres::Grid2D<uint8_t, 1>> reference(grid);
+  const BicubicGrid ours(cells.data(), w, h);
+  std::uniform_real_distribution<double> ur(-2.0, h + 1.0), uc(-2.0, w + 1.0);
+  for (int i = 0; i < 2000; ++i) {
+    const double r = ur(rng), c = uc(rng);
+    double f0, dr0, dc0, f1, dr1, dc1;
+    reference.Evaluate(r, c, &f0, &dr0, &dc0);
+    ours.Evaluate(r, c, &f1, &dr1, &dc1);
+    EXPECT_EQ(f1, f0) << r << ", " << c;
+    EXPECT_EQ(dr1, dr0) << r << ", " << c;
+    EXPECT_EQ(dc1, dc0) << r << ", " << c;
+  }
 }
 
 }  // namespace

@@ -7,7 +7,6 @@
 #include <tuple>
 
 #include <ceres/ceres.h>
-#include <ceres/cubic_interpolation.h>
 
 #include "explore/slam/field_cost.hpp"
 #include "explore/slam/likelihood_grid.hpp"
@@ -143,8 +142,7 @@ struct PriorCost {
 
 Pose2 Refine(const LikelihoodGrid& grid, const std::vector<Eigen::Vector2f>& points,
              const Pose2& start, const CorrelativeScanMatcherOptions& o) {
-  ceres::Grid2D<uint8_t, 1> data(grid.cells().data(), 0, grid.height(), 0, grid.width());
-  const FieldCost::Interpolator interpolator(data);
+  const FieldCost::Interpolator interpolator(grid.cells().data(), grid.width(), grid.height());
   double pose[3] = {start.x, start.y, start.yaw};
   ceres::Problem::Options problem_options;
   ceres::Problem problem(problem_options);

@@ -1,16 +1,70 @@
 #pragma once
 
+#include <algorithm>
 #include <cmath>
+#include <cstddef>
 #include <cstdint>
 #include <vector>
 
 #include <Eigen/Core>
 #include <ceres/ceres.h>
-#include <ceres/cubic_interpolation.h>
 
 #include "explore/slam/likelihood_grid.hpp"
 
 namespace explore::slam {
+
+/// Bicubic (Catmull-Rom) interpolation of a row-major grid of bytes, samples at integer (row, col),
+/// indices clamped to the grid: ceres::BiCubicInterpolator over ceres::Grid2D<uint8_t, 1>, with the
+/// same formulas in the same order of operations (so the same values to the bit), minus its
+/// per-sample bounds checks inside the grid. The scan refinement's hot loop.
+class BicubicGrid {
+ public:
+  /// cells (width x height, row-major) must outlive the interpolator.
+  BicubicGrid(const uint8_t* cells, int width, int height)
+      : cells_(cells), width_(width), height_(height) {}
+
+  /// Value f at (r, c) and its partial derivatives along rows (dfdr) and columns (dfdc); the
+  /// derivative pointers may be null.
+  void Evaluate(double r, double c, double* f, double* dfdr, double* dfdc) const {
+    const int row = static_cast<int>(std::floor(r));
+    const int col = static_cast<int>(std::floor(c));
+    const double x = c - col;
+    double fr[4], dr[4];
+    if (row >= 1 && col >= 1 && row + 2 < height_ && col + 2 < width_) {
+      const uint8_t* p = cells_ + static_cast<ptrdiff_t>(row - 1) * width_ + (col - 1);
+      for (int k = 0; k < 4; ++k, p += width_) Spline(p[0], p[1], p[2], p[3], x, &fr[k], &dr[k]);
+    } else {
+      for (int k = 0; k < 4; ++k) {
+        Spline(At(row - 1 + k, col - 1), At(row - 1 + k, col), At(row - 1 + k, col + 1),
+               At(row - 1 + k, col + 2), x, &fr[k], &dr[k]);
+      }
+    }
+    Spline(fr[0], fr[1], fr[2], fr[3], r - row, f, dfdr);
+    if (dfdc != nullptr) Spline(dr[0], dr[1], dr[2], dr[3], r - row, dfdc, nullptr);
+  }
+
+ private:
+  // ceres::CubicHermiteSpline: the Catmull-Rom segment between p1 and p2 at x in [0, 1).
+  static void Spline(double p0, double p1, double p2, double p3, double x, double* f,
+                     double* dfdx) {
+    const double a = 0.5 * (-p0 + 3.0 * p1 - 3.0 * p2 + p3);
+    const double b = 0.5 * (2.0 * p0 - 5.0 * p1 + 4.0 * p2 - p3);
+    const double c = 0.5 * (-p0 + p2);
+    const double d = p1;
+    if (f != nullptr) *f = d + x * (c + x * (b + x * a));
+    if (dfdx != nullptr) *dfdx = c + x * (2.0 * b + 3.0 * a * x);
+  }
+
+  double At(int r, int c) const {
+    r = std::min(std::max(0, r), height_ - 1);
+    c = std::min(std::max(0, c), width_ - 1);
+    return cells_[static_cast<ptrdiff_t>(r) * width_ + c];
+  }
+
+  const uint8_t* cells_;
+  int width_;
+  int height_;
+};
 
 /// The scan refinement's cost on one pose block (x_m, y_m, yaw_rad): a residual per point,
 ///   r_i = w (1 - v(R(yaw) p_i + t) / kMaxValue),
@@ -20,7 +74,7 @@ namespace explore::slam {
 /// the values automatic differentiation gives, without Jets through the spline.
 class FieldCost : public ceres::CostFunction {
  public:
-  using Interpolator = ceres::BiCubicInterpolator<ceres::Grid2D<uint8_t, 1>>;
+  using Interpolator = BicubicGrid;
 
   /// points (robot frame, metres) and interpolator must outlive the cost; inv_resolution in
   /// cells per metre, origin_* the grid's lower corner in metres.

@@ -72,7 +72,6 @@ class CoarseGrid {
     return phase(x % factor_, y % factor_)[static_cast<size_t>(y / factor_) * sub_width_ +
                                           x / factor_];
   }
-  bool empty() const { return cells_.empty(); }
 
  private:
   int factor_ = 1;

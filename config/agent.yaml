@@ -20,6 +20,7 @@ actions:                     # action grid (3.3.2, eq. 3.3, 3.16, 3.17), validit
   obstacle_clearance_m: 0.15 # targets closer to an occupied cell are "in the obstacle" [m]; chosen: the hull's half-diagonal is 0.142 m
   frontier_radius_m: 0.4     # unknown targets within this of a frontier are valid (4.4.3) [m]; chosen: >= half the action cell's diagonal (0.28 m) so each frontier has an eligible point; 0 = thesis 3.3 rule
   mask_invalid: false        # mask invalid actions when acting; false = thesis (learned from the -1 rewards)
+  frontier_targets_only: false # with mask_invalid: act only on valid targets within frontier_radius_m of a frontier (all valid ones when none is); chosen: off = thesis
   spent_gain_nat_m2: 0.1     # a goal reached this episode that revealed less is not valid again (greedy policies loop between such goals otherwise) [nat m^2]; chosen: 40 cells of 0.05 m turned from unknown to known, 1/10 of what the least useful informative step gains; 0 = off (thesis)
 
 reward:                      # eq. 3.5-3.12

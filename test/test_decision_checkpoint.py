@@ -231,3 +231,20 @@ def test_a_size_agnostic_network_evaluates_on_any_window_at_its_pixel_scale(tmp_
     finer.state.input_size_px = 32  # same window, half the pixel size: other features
     with pytest.raises(CheckpointError, match="m_per_px: saved \\[0.8, 0.8\\], now \\[0.4, 0.4\\]"):
         load_checkpoint(path, D3QNAgent(finer, 256, (3, 32, 32), seed=2), resume=False)
+
+
+def test_a_size_free_checkpoint_brings_its_window_and_frontier_targets(tmp_path):
+    trained_cfg = cfg()
+    trained_cfg.network = "qmap"
+    trained_cfg.state.input_size_px = 32
+    trained_cfg.state.window_size_m = [25.6, 25.6]
+    trained_cfg.actions.mask_invalid = True
+    trained_cfg.actions.frontier_targets_only = True
+    path = save_policy(tmp_path / "q.pt", D3QNAgent(trained_cfg, 256, (3, 32, 32), seed=1))
+    assert checkpoint_overrides(path) == {
+        "network": "qmap",
+        "actions.mask_invalid": True,
+        "actions.frontier_targets_only": True,
+        "state.window_size_m": [25.6, 25.6],
+        "state.input_size_px": 32,
+    }

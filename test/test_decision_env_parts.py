@@ -145,6 +145,18 @@ def test_target_validity_unknown_obstacle_padding_and_the_frontier_radius():
     assert actions.valid_mask(grid, 0.1, (0.0, 0.0)).reshape(8, 8)[2, :3].tolist() == [False] * 3
 
 
+def test_frontier_mask_keeps_targets_within_the_frontier_radius():
+    cfg = cfg_3m2()
+    grid = half_known_grid(wall_col=6)
+    actions = ActionSpace.for_grid(cfg, grid.shape, 0.1, (0.0, 0.0))
+    row = actions.frontier_mask(grid, 0.1, (0.0, 0.0)).reshape(8, 8)[2]  # y = 1.0
+    # Frontier cells at x in [1.1, 1.2): 1.0 and 1.4 lie within 0.4 m of one, 0.2, 0.6 and 1.8
+    # do not; padding (2.2..) has no map cell.
+    assert row.tolist() == [False, False, True, True, False, False, False, False]
+    known = np.zeros_like(grid)
+    assert not actions.frontier_mask(known, 0.1, (0.0, 0.0)).any()  # no frontier at all
+
+
 # -- rewards --------------------------------------------------------------------------------
 
 

@@ -121,3 +121,17 @@ def test_a_goal_reached_without_gain_is_spent(gain: float) -> None:
     assert np.array_equal(after[others], valid[others])
     ep.start()
     assert ep.valid_mask()[a]  # a new episode forgets
+
+
+def test_frontier_targets_only_narrows_the_valid_targets_and_falls_back_to_all() -> None:
+    cfg = small_cfg()
+    ep = Episode(cfg, StandStill(hand_map()))
+    ep.start()
+    valid = ep.valid_mask()
+    cfg.actions.frontier_targets_only = True
+    m = ep.obs.map
+    near = ep.actions.frontier_mask(m.grid, m.resolution_m, m.origin_xy_m)
+    assert (valid & near).any() and (valid & ~near).any()  # the map has both kinds
+    assert np.array_equal(ep.valid_mask(), valid & near)
+    ep.spent[valid & near] = True  # every frontier target spent: all other valid ones remain
+    assert np.array_equal(ep.valid_mask(), valid & ~near)

@@ -83,3 +83,16 @@ def test_d3qn_without_a_checkpoint_is_the_shipped_generalist() -> None:
     policy = evaluate.make_policy("d3qn", 0, None, load_agent_config())
     assert policy.agent.cfg.network == "qmap"
     assert policy.agent.cfg.actions.mask_invalid  # trained among valid goals, acts so
+
+
+def test_explicit_settings_win_over_the_checkpoint_and_episodes_use_the_agents_config() -> None:
+    from explore.decision import load_agent_config
+
+    host = load_agent_config()
+    own = evaluate.make_policy("d3qn", 0, None, host)
+    window = {"state.window_size_m": [64.0, 64.0], "state.input_size_px": 320}
+    policy = evaluate.make_policy("d3qn", 0, None, host, window)
+    assert policy.agent.cfg.state.input_size_px == 320
+    assert own.agent.cfg.state.input_size_px != 320  # without the setting: the checkpoint's
+    assert evaluate.episode_config(policy, host) is policy.agent.cfg
+    assert evaluate.episode_config(evaluate.make_policy("frontier", 0, None, host), host) is host

@@ -217,9 +217,15 @@ class Episode:
         )
 
     def valid_mask(self) -> np.ndarray:
-        """bool [n]: valid targets on the current map that are not spent."""
+        """bool [n]: valid targets on the current map that are not spent; with
+        actions.frontier_targets_only, those next to a frontier if there are any."""
         m = self.obs.map
-        return self.actions.valid_mask(m.grid, m.resolution_m, m.origin_xy_m) & ~self.spent
+        valid = self.actions.valid_mask(m.grid, m.resolution_m, m.origin_xy_m) & ~self.spent
+        if self.cfg.actions.frontier_targets_only:
+            near = valid & self.actions.frontier_mask(m.grid, m.resolution_m, m.origin_xy_m)
+            if near.any():
+                return near
+        return valid
 
     def acting_mask(self, valid_only: bool) -> np.ndarray:
         """bool [n]: what a greedy host lets an agent pick: valid targets only, or (for an agent

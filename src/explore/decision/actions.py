@@ -107,10 +107,8 @@ class ActionSpace:
             d_occ = distance_transform_edt(~occupied) * resolution_m
             status[d_occ[r, c] <= a.obstacle_clearance_m] = OBSTACLE
         if a.frontier_radius_m > 0:
-            window = self.window if within_window else None
-            frontier = frontier_cells(grid, thr, resolution_m, origin_xy_m, window)
-            if frontier.any():
-                d_fr = distance_transform_edt(~frontier) * resolution_m
+            d_fr = self._frontier_distance(grid, resolution_m, origin_xy_m, within_window)
+            if d_fr is not None:
                 rescue = (status == UNKNOWN) & (d_fr[r, c] <= a.frontier_radius_m)
                 status[rescue] = VALID
         out[on] = status
@@ -123,3 +121,33 @@ class ActionSpace:
     ) -> np.ndarray:
         """bool [n]: True where the target is valid (for act(mask=...))."""
         return self.classify(grid, resolution_m, origin_xy_m) == VALID
+
+    def frontier_mask(
+        self, grid: np.ndarray, resolution_m: float, origin_xy_m: Sequence[float]
+    ) -> np.ndarray:
+        """bool [n]: True where the target lies within frontier_radius_m of a frontier cell of
+        the window (eq. 3.10's rescue radius); all False without frontiers."""
+        d_fr = self._frontier_distance(grid, resolution_m, origin_xy_m, within_window=True)
+        out = np.zeros(self.n, bool)
+        if d_fr is None:
+            return out
+        col = np.floor((self.points[:, 0] - origin_xy_m[0]) / resolution_m).astype(np.int64)
+        row = np.floor((self.points[:, 1] - origin_xy_m[1]) / resolution_m).astype(np.int64)
+        on = (col >= 0) & (col < grid.shape[1]) & (row >= 0) & (row < grid.shape[0])
+        out[on] = d_fr[row[on], col[on]] <= self.cfg.actions.frontier_radius_m
+        return out
+
+    def _frontier_distance(
+        self,
+        grid: np.ndarray,
+        resolution_m: float,
+        origin_xy_m: Sequence[float],
+        within_window: bool,
+    ) -> np.ndarray | None:
+        """Per cell, the distance to the nearest frontier cell [m]; None without frontiers."""
+        window = self.window if within_window else None
+        thr = self.cfg.grid.occupied_threshold
+        frontier = frontier_cells(grid, thr, resolution_m, origin_xy_m, window)
+        if not frontier.any():
+            return None
+        return distance_transform_edt(~frontier) * resolution_m

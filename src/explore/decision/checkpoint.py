@@ -96,16 +96,29 @@ def save_policy(path: Path | str, agent: D3QNAgent, extra: dict[str, Any] | None
 
 
 def checkpoint_overrides(path: Path | str) -> dict[str, Any]:
-    """What a host must take from a checkpoint to act with it, as load_agent_config overrides:
-    its network, and whether it acts only among valid actions (a model trained with masks
-    never learnt the value of the others). CheckpointError if unreadable."""
+    """What a host takes from a checkpoint to act with it, as load_agent_config overrides
+    (explicit settings of the host go on top): its network; whether it acts only among valid
+    (or frontier) actions, since a model trained with masks never learnt the value of the
+    others; and for a size-free network the window it learnt with, which must hold the whole
+    building from the start (a host may set a larger one at the same metres per pixel).
+    CheckpointError if unreadable."""
     try:
         meta = json.loads(torch.load(Path(path), weights_only=True)["meta"])
-        actions = (meta.get("config") or {}).get("actions") or {}
-        return {
+        saved = meta.get("config") or {}
+        actions = saved.get("actions") or {}
+        out: dict[str, Any] = {
             "network": str(meta["network"]),
             "actions.mask_invalid": bool(actions.get("mask_invalid", False)),
         }
+        # A model that only ever chose frontier targets must keep to them; one that learnt on
+        # every target may be run either way.
+        if actions.get("frontier_targets_only"):
+            out["actions.frontier_targets_only"] = True
+        state = saved.get("state") or {}
+        if size_agnostic(out["network"]) and "window_size_m" in state:
+            out["state.window_size_m"] = list(state["window_size_m"])
+            out["state.input_size_px"] = int(state["input_size_px"])
+        return out
     except Exception as e:
         raise CheckpointError(f"{path}: not a readable checkpoint ({type(e).__name__}: {e})") from e
 
@@ -122,7 +135,7 @@ def _differences(saved: Any, current: Any, prefix: str = "") -> list[str]:
 # What the network's input and output mean: a checkpoint is usable only where these match.
 MODEL_CONFIG_KEYS = ("network", "grid", "state", "actions")
 # Keys of `actions` that say how a host acts on the Q-values, not what they mean.
-ACTING_KEYS = ("mask_invalid", "spent_gain_nat_m2")
+ACTING_KEYS = ("mask_invalid", "spent_gain_nat_m2", "frontier_targets_only")
 
 
 def size_agnostic(network: str) -> bool:

@@ -46,6 +46,11 @@ class ActionConfig:
     obstacle_clearance_m: float = 0.15  # a target closer than this to an obstacle is invalid [m]
     frontier_radius_m: float = 0.4  # unknown targets this close to a frontier are valid [m]
     mask_invalid: bool = False  # mask invalid actions in act() (thesis: learn them from -1)
+    # Act only on valid targets within frontier_radius_m of a frontier cell, or on every valid
+    # target when none is: the agent then ranks places where the map can grow, as frontier
+    # methods do, instead of also learning that goals inside explored space reveal nothing.
+    # Needs mask_invalid. Off = thesis.
+    frontier_targets_only: bool = False
     # A goal reached in this episode that revealed less than this is spent: not valid again
     # until the episode ends (a greedy policy on a state that did not change would pick it
     # forever). 0 = off (thesis) [nat m^2]

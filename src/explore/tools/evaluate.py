@@ -83,7 +83,11 @@ THESIS = {
 }
 
 
-def make_policy(name: str, seed: int, checkpoint: Path | None, cfg):
+def make_policy(
+    name: str, seed: int, checkpoint: Path | None, cfg, settings: dict[str, Any] | None = None
+):
+    """A baseline by name, or the d3qn agent of a checkpoint (default: the shipped generalist),
+    configured by the checkpoint with the host's explicit settings (--set) on top."""
     from explore import policies
 
     if name in policies.BASELINES:
@@ -94,12 +98,19 @@ def make_policy(name: str, seed: int, checkpoint: Path | None, cfg):
         from explore.exploration import n_actions
 
         checkpoint = checkpoint or config.SHIPPED_POLICY  # the shipped generalist
-        # The network it was made for, acting as it learnt to.
-        cfg = with_overrides(cfg, checkpoint_overrides(checkpoint))
+        # The network it was made for, acting as it learnt to, unless explicitly set.
+        cfg = with_overrides(cfg, checkpoint_overrides(checkpoint) | dict(settings or {}))
         agent = D3QNAgent(cfg, n_actions(cfg), state_shape(cfg), seed=seed)
         load_checkpoint(checkpoint, agent, resume=False)
         return policies.AgentPolicy(agent)
     raise ValueError(f"unknown policy '{name}' (frontier, nearest, random, d3qn)")
+
+
+def episode_config(policy, cfg):
+    """The configuration episodes run with: an agent's own (the window, masks and targets it
+    acts with, as make_policy set them up), else the host's."""
+    agent = getattr(policy, "agent", None)
+    return agent.cfg if agent is not None else cfg
 
 
 def run_episode(
@@ -473,7 +484,8 @@ def main(argv: list[str] | None = None) -> int:
         if args.until is not None:
             cfg.episode.completion_ratio = {}
             cfg.episode.default_completion_ratio = args.until
-        policy = make_policy(args.policy, args.seed, args.checkpoint, cfg)
+        policy = make_policy(args.policy, args.seed, args.checkpoint, cfg, dict(args.set))
+        cfg = episode_config(policy, cfg)
         # Names, YAML paths, folders of worlds and gen:A:B sets, as train takes them.
         worlds = [Path(p) for w in args.worlds for p in config.resolve_worlds(w)]
         for w in worlds:

@@ -78,7 +78,7 @@ def _episode(args) -> int:
     from explore.decision import load_agent_config
     from explore.env import CoreBackend
     from explore.exploration import Episode
-    from explore.tools.evaluate import make_policy, run_episode
+    from explore.tools.evaluate import episode_config, make_policy, run_episode
 
     outputs = [args.gif, args.png, args.qmap]
     if not any(outputs):
@@ -87,6 +87,7 @@ def _episode(args) -> int:
         raise ValueError("--qmap needs --policy d3qn (the Q-values are the agent's)")
     cfg = load_agent_config(args.agent_config)
     policy = make_policy(args.policy, args.seed, args.checkpoint, cfg)
+    cfg = episode_config(policy, cfg)
     world = str(config.resolve_world(args.world))
     episode = Episode(cfg, CoreBackend(world, start_mode=args.start_mode, seed=args.seed))
     frames: list[render.Frame] = []

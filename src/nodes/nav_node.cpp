@@ -133,6 +133,7 @@ class NavNode {
     navigator_ = std::make_unique<nav::Navigator>(ReadNavigatorOptions(r, fp));
     r.Read("controller_frequency_hz", &controller_hz_);
     r.Read("control_on_scan", &control_on_scan_);
+    r.Read("tf_wait_s", &tf_wait_s_);
     r.Read("costmap_publish_period_s", &costmap_period_s_);
     r.Read("frames/map", &map_frame_);
     r.Read("frames/base", &base_frame_);
@@ -174,18 +175,17 @@ class NavNode {
 
   void OnScan(const sensor_msgs::LaserScan::ConstPtr& msg) {
     std::lock_guard<std::mutex> lock(mutex_);
+    // The laser's pose when the scan was taken, not the latest one the listener has: /tf and
+    // /scan arrive on separate connections, and a listener thread that falls behind (a busy
+    // machine) would place the scan, and in lockstep the robot, where it was steps ago.
+    const ros::Time stamp = msg->header.stamp;
     if (navigator_->options().use_scan_obstacles && navigator_->has_map()) {
-      geometry_msgs::TransformStamped tf;
-      try {
-        tf = tf_buffer_.lookupTransform(map_frame_, msg->header.frame_id, ros::Time(0));
-        navigator_->SetScan(PoseOf(tf), msg->ranges, msg->angle_min, msg->angle_increment,
+      if (const auto laser = PoseAt(msg->header.frame_id, stamp)) {
+        navigator_->SetScan(*laser, msg->ranges, msg->angle_min, msg->angle_increment,
                             msg->range_min, msg->range_max);
-      } catch (const tf2::TransformException& e) {
-        ROS_WARN_THROTTLE(5.0, "explore_nav: no transform %s -> %s: %s", map_frame_.c_str(),
-                          msg->header.frame_id.c_str(), e.what());
       }
     }
-    if (control_on_scan_) ControlCycle();
+    if (control_on_scan_) ControlCycle(stamp);
     std_msgs::Header ack;
     ack.stamp = msg->header.stamp;
     ack_pub_.publish(ack);
@@ -237,24 +237,39 @@ class NavNode {
 
   void Stop() { cmd_pub_.publish(geometry_msgs::Twist()); }
 
-  std::optional<Pose2> RobotPose() {
+  /// Pose of frame in the map frame at stamp (ros::Time(0): the latest). Waits up to
+  /// tf_wait_s of wall time for the transform to arrive (sim time stands still in lockstep),
+  /// then takes the latest with a warning; nullopt when there is none.
+  std::optional<Pose2> PoseAt(const std::string& frame, const ros::Time& stamp) {
+    if (!stamp.isZero()) {
+      const ros::WallTime deadline = ros::WallTime::now() + ros::WallDuration(tf_wait_s_);
+      while (!tf_buffer_.canTransform(map_frame_, frame, stamp)) {
+        if (ros::WallTime::now() >= deadline || !ros::ok()) {
+          ROS_WARN_THROTTLE(5.0, "explore_nav: no %s -> %s at %.3f s after %.2f s: the latest",
+                            map_frame_.c_str(), frame.c_str(), stamp.toSec(), tf_wait_s_);
+          return PoseAt(frame, ros::Time(0));
+        }
+        ros::WallDuration(0.0005).sleep();
+      }
+    }
     try {
-      return PoseOf(tf_buffer_.lookupTransform(map_frame_, base_frame_, ros::Time(0)));
+      return PoseOf(tf_buffer_.lookupTransform(map_frame_, frame, stamp));
     } catch (const tf2::TransformException& e) {
-      ROS_WARN_THROTTLE(5.0, "explore_nav: no robot pose %s -> %s: %s", map_frame_.c_str(),
-                        base_frame_.c_str(), e.what());
+      ROS_WARN_THROTTLE(5.0, "explore_nav: no pose %s -> %s: %s", map_frame_.c_str(),
+                        frame.c_str(), e.what());
       return std::nullopt;
     }
   }
 
-  void ControlCycle() {
+  /// One control cycle with the robot's pose at stamp (lockstep: the scan's; else the latest).
+  void ControlCycle(const ros::Time& stamp = ros::Time(0)) {
     if (!server_.isActive() || !navigator_->active()) return;
     const ros::Time now = ros::Time::now();
     if (!navigator_->has_map()) {
       ROS_WARN_THROTTLE(5.0, "explore_nav: waiting for /map");
       return;
     }
-    const std::optional<Pose2> robot = RobotPose();
+    const std::optional<Pose2> robot = PoseAt(base_frame_, stamp);
     if (!robot) {
       Stop();
       return;
@@ -276,7 +291,7 @@ class NavNode {
         break;
     }
     move_base_msgs::MoveBaseFeedback feedback;
-    feedback.base_position.header.stamp = now;
+    feedback.base_position.header.stamp = stamp.isZero() ? now : stamp;  // the pose's time
     feedback.base_position.header.frame_id = map_frame_;
     feedback.base_position.pose.position.x = robot->x;
     feedback.base_position.pose.position.y = robot->y;
@@ -332,7 +347,7 @@ class NavNode {
   Twist2 velocity_;
   bool bumped_ = false;  // contact since the last control cycle
   ros::Time last_costmap_pub_;
-  double controller_hz_ = 10.0, costmap_period_s_ = 1.0;
+  double controller_hz_ = 10.0, costmap_period_s_ = 1.0, tf_wait_s_ = 0.5;
   bool control_on_scan_ = false;
   std::string map_frame_ = "map", base_frame_ = "base_link";
 };

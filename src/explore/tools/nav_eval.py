@@ -7,13 +7,15 @@ Goals are free poses at least --clearance_m from walls that the A* of the naviga
 reaches from the robot's current pose on the ground-truth map; the robot drives from one goal to
 the next without resets. Per goal: success (SUCCEEDED and within --tolerance_m of the goal by
 ground truth), collisions (rising edges of /bumper), sim time, and path ratio = driven length
-(the simulator's true odometer) / length of the smoothed A* path.
+(the simulator's true odometer) / length of the smoothed A* path; belief error (the pose of the
+last feedback against the true pose at its stamp: localisation, SLAM drift or a stale transform).
 Writes {"success_rate", "collisions", "mean_time_s", "mean_path_ratio", ...}.
 """
 
 from __future__ import annotations
 
 import argparse
+import collections
 import json
 import math
 import sys
@@ -24,6 +26,10 @@ import numpy as np
 
 from explore import _core, config
 from explore.rosgraph import launched, wait_for_server
+
+# A true pose within this of the last feedback's stamp is the truth at that feedback [s]
+# (ground truth comes with every odometry tick; Python may skip some when busy).
+BELIEF_MATCH_S = 0.05
 
 
 def sample_goals(world: _core.World, n: int, clearance_m: float, seed: int) -> list[_core.Pose2]:
@@ -90,6 +96,10 @@ def main(argv: list[str] | None = None) -> int:
     ) as graph:
         rospy.init_node("nav_eval", anonymous=True, disable_signals=True)
         state = {"pose": None, "odometer": 0.0, "bumps": 0, "touching": False}
+        # Recent true positions by stamp [s]: the navigation's belief is compared with the
+        # truth at the same instant (the last feedback this process has read can be several
+        # control cycles older than the goal's end when the machine is busy).
+        truth_by_stamp: collections.deque = collections.deque(maxlen=2000)
 
         def on_truth(msg: Odometry) -> None:
             q = msg.pose.pose.orientation
@@ -97,6 +107,7 @@ def main(argv: list[str] | None = None) -> int:
             state["pose"] = (msg.pose.pose.position.x, msg.pose.pose.position.y)
             state["stamp"] = msg.header.stamp
             state["pose3"] = _core.Pose2(state["pose"][0], state["pose"][1], yaw)
+            truth_by_stamp.append((msg.header.stamp.to_sec(), *state["pose"]))
 
         def on_odometer(msg: Odometer) -> None:
             state["odometer"] = msg.distance_m
@@ -111,9 +122,11 @@ def main(argv: list[str] | None = None) -> int:
 
         def on_feedback(f: object) -> None:
             feedback["p"] = f.base_position.pose
+            feedback["t"] = f.base_position.header.stamp.to_sec()
 
-        # queue_size 1: in lockstep the simulator outruns Python; the latest pose is enough.
-        rospy.Subscriber("/ground_truth", Odometry, on_truth, queue_size=1)
+        # Every true pose (cheap to read), so each feedback finds the truth at its stamp; of the
+        # odometer the latest is enough.
+        rospy.Subscriber("/ground_truth", Odometry, on_truth, queue_size=200)
         rospy.Subscriber("/explore_sim/odometer", Odometer, on_odometer, queue_size=1)
         rospy.Subscriber("/bumper", Bumper, on_bumper, queue_size=100)
         client = actionlib.SimpleActionClient("move_base", MoveBaseAction)
@@ -175,14 +188,16 @@ def main(argv: list[str] | None = None) -> int:
                 time.sleep(0.005)
             end = state["pose"]
             error = math.hypot(end[0] - goal.x, end[1] - goal.y)
-            # Where the navigation believed it was at the end (its map frame) against truth.
+            # Where the navigation last said it was (its map frame) against the truth then.
             believed = feedback.get("p")
             belief_error = None
             if believed:
                 b = _core.compose(
                     world_to_map, _core.Pose2(believed.position.x, believed.position.y)
                 )
-                belief_error = math.hypot(b.x - end[0], b.y - end[1])
+                t_truth, *xy = min(truth_by_stamp, key=lambda r: abs(r[0] - feedback["t"]))
+                if abs(t_truth - feedback["t"]) <= BELIEF_MATCH_S:
+                    belief_error = math.hypot(b.x - xy[0], b.y - xy[1])
             status = client.get_state() if finished else GoalStatus.ABORTED
             ok = status == GoalStatus.SUCCEEDED and error <= args.tolerance_m
             results.append(

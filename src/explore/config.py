@@ -44,6 +44,7 @@ _NAV_NODE_ONLY_KEYS = {
     "controller_frequency_hz",
     "control_on_scan",
     "costmap_publish_period_s",
+    "tf_wait_s",
     "frames",
 }
 SLAM_YAML = CONFIG_DIR / "slam.yaml"

@@ -195,7 +195,9 @@ def main(argv: list[str] | None = None) -> int:
                 b = _core.compose(
                     world_to_map, _core.Pose2(believed.position.x, believed.position.y)
                 )
-                t_truth, *xy = min(truth_by_stamp, key=lambda r: abs(r[0] - feedback["t"]))
+                # copy(): one C call, so the subscriber thread cannot append during the search.
+                recent = truth_by_stamp.copy()
+                t_truth, *xy = min(recent, key=lambda r: abs(r[0] - feedback["t"]))
                 if abs(t_truth - feedback["t"]) <= BELIEF_MATCH_S:
                     belief_error = math.hypot(b.x - xy[0], b.y - xy[1])
             status = client.get_state() if finished else GoalStatus.ABORTED

@@ -27,8 +27,8 @@ import numpy as np
 from explore import _core, config
 from explore.rosgraph import launched, wait_for_server
 
-# A true pose within this of the last feedback's stamp is the truth at that feedback [s]
-# (ground truth comes with every odometry tick; Python may skip some when busy).
+# A true pose read within this of the last feedback's stamp is the truth at that feedback [s]
+# (ground truth comes with every odometry tick, at 40 Hz; this process reads only the latest).
 BELIEF_MATCH_S = 0.05
 
 
@@ -124,9 +124,10 @@ def main(argv: list[str] | None = None) -> int:
             feedback["p"] = f.base_position.pose
             feedback["t"] = f.base_position.header.stamp.to_sec()
 
-        # Every true pose (cheap to read), so each feedback finds the truth at its stamp; of the
-        # odometer the latest is enough.
-        rospy.Subscriber("/ground_truth", Odometry, on_truth, queue_size=200)
+        # queue_size 1: in lockstep the simulator outruns Python, and a longer queue makes every
+        # pose read late (a busy machine lagged by seconds). So the truth at a feedback's stamp
+        # is found only when this process read one then (belief_error_m None otherwise).
+        rospy.Subscriber("/ground_truth", Odometry, on_truth, queue_size=1)
         rospy.Subscriber("/explore_sim/odometer", Odometer, on_odometer, queue_size=1)
         rospy.Subscriber("/bumper", Bumper, on_bumper, queue_size=100)
         client = actionlib.SimpleActionClient("move_base", MoveBaseAction)

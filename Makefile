@@ -107,8 +107,9 @@ train-thesis-complex: build
 ENVS ?= 2
 train-generalist: build
 	$(RECIPE) --world gen:0:10000 --init_from $(ROOT)/models/qmap_complex.pt --start_mode random \
-	  --set actions.mask_invalid=true --steps 50000 --envs $(ENVS) \
-	  --run_dir $(ROOT)/runs/generalist
+	  --set actions.mask_invalid=true --set actions.frontier_targets_only=true \
+	  --set 'state.window_size_m=[25.6,25.6]' --set state.input_size_px=128 \
+	  --steps 50000 --envs $(ENVS) --run_dir $(ROOT)/runs/generalist
 
 clean:
 	rm -rf $(WS)

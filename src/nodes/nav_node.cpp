@@ -177,7 +177,9 @@ class NavNode {
     std::lock_guard<std::mutex> lock(mutex_);
     // The laser's pose when the scan was taken, not the latest one the listener has: /tf and
     // /scan arrive on separate connections, and a listener thread that falls behind (a busy
-    // machine) would place the scan, and in lockstep the robot, where it was steps ago.
+    // machine) would place the scan where the robot was steps ago. Control takes the latest
+    // pose, as on a robot (in lockstep that waiting also put the navigation behind the SLAM's
+    // correction for this scan, and the parity rostest's paths and rho apart from the core's).
     const ros::Time stamp = msg->header.stamp;
     if (navigator_->options().use_scan_obstacles && navigator_->has_map()) {
       if (const auto laser = PoseAt(msg->header.frame_id, stamp)) {
@@ -185,7 +187,7 @@ class NavNode {
                             msg->range_min, msg->range_max);
       }
     }
-    if (control_on_scan_) ControlCycle(stamp);
+    if (control_on_scan_) ControlCycle();
     std_msgs::Header ack;
     ack.stamp = msg->header.stamp;
     ack_pub_.publish(ack);
@@ -237,23 +239,27 @@ class NavNode {
 
   void Stop() { cmd_pub_.publish(geometry_msgs::Twist()); }
 
-  /// Pose of frame in the map frame at stamp (ros::Time(0): the latest). Waits up to
-  /// tf_wait_s of wall time for the transform to arrive (sim time stands still in lockstep),
-  /// then takes the latest with a warning; nullopt when there is none.
-  std::optional<Pose2> PoseAt(const std::string& frame, const ros::Time& stamp) {
+  /// Pose of frame in the map frame at stamp (ros::Time(0): the latest), and in *at the time
+  /// it holds for. Waits up to tf_wait_s of wall time for the transform to arrive (sim time
+  /// stands still in lockstep), then takes the latest with a warning; nullopt when there is none.
+  std::optional<Pose2> PoseAt(const std::string& frame, const ros::Time& stamp,
+                              ros::Time* at = nullptr) {
     if (!stamp.isZero()) {
       const ros::WallTime deadline = ros::WallTime::now() + ros::WallDuration(tf_wait_s_);
       while (!tf_buffer_.canTransform(map_frame_, frame, stamp)) {
         if (ros::WallTime::now() >= deadline || !ros::ok()) {
           ROS_WARN_THROTTLE(5.0, "explore_nav: no %s -> %s at %.3f s after %.2f s: the latest",
                             map_frame_.c_str(), frame.c_str(), stamp.toSec(), tf_wait_s_);
-          return PoseAt(frame, ros::Time(0));
+          return PoseAt(frame, ros::Time(0), at);
         }
         ros::WallDuration(0.0005).sleep();
       }
     }
     try {
-      return PoseOf(tf_buffer_.lookupTransform(map_frame_, frame, stamp));
+      const geometry_msgs::TransformStamped tf =
+          tf_buffer_.lookupTransform(map_frame_, frame, stamp);
+      if (at != nullptr) *at = tf.header.stamp;
+      return PoseOf(tf);
     } catch (const tf2::TransformException& e) {
       ROS_WARN_THROTTLE(5.0, "explore_nav: no pose %s -> %s: %s", map_frame_.c_str(),
                         frame.c_str(), e.what());
@@ -261,15 +267,16 @@ class NavNode {
     }
   }
 
-  /// One control cycle with the robot's pose at stamp (lockstep: the scan's; else the latest).
-  void ControlCycle(const ros::Time& stamp = ros::Time(0)) {
+  /// One control cycle with the latest robot pose.
+  void ControlCycle() {
     if (!server_.isActive() || !navigator_->active()) return;
     const ros::Time now = ros::Time::now();
     if (!navigator_->has_map()) {
       ROS_WARN_THROTTLE(5.0, "explore_nav: waiting for /map");
       return;
     }
-    const std::optional<Pose2> robot = PoseAt(base_frame_, stamp);
+    ros::Time pose_stamp;
+    const std::optional<Pose2> robot = PoseAt(base_frame_, ros::Time(0), &pose_stamp);
     if (!robot) {
       Stop();
       return;
@@ -291,7 +298,7 @@ class NavNode {
         break;
     }
     move_base_msgs::MoveBaseFeedback feedback;
-    feedback.base_position.header.stamp = stamp.isZero() ? now : stamp;  // the pose's time
+    feedback.base_position.header.stamp = pose_stamp;  // the time the pose holds for
     feedback.base_position.header.frame_id = map_frame_;
     feedback.base_position.pose.position.x = robot->x;
     feedback.base_position.pose.position.y = robot->y;

@@ -137,6 +137,7 @@ class NavNode {
     r.Read("costmap_publish_period_s", &costmap_period_s_);
     r.Read("frames/map", &map_frame_);
     r.Read("frames/base", &base_frame_);
+    r.Read("frames/odom", &odom_frame_);
     r.RequireAllUsed("config/nav.yaml");
 
     cmd_pub_ = nh_.advertise<geometry_msgs::Twist>("cmd_vel", 10);
@@ -178,8 +179,7 @@ class NavNode {
     // The laser's pose when the scan was taken, not the latest one the listener has: /tf and
     // /scan arrive on separate connections, and a listener thread that falls behind (a busy
     // machine) would place the scan where the robot was steps ago. Control takes the latest
-    // pose, as on a robot (in lockstep that waiting also put the navigation behind the SLAM's
-    // correction for this scan, and the parity rostest's paths and rho apart from the core's).
+    // pose, as on a robot.
     const ros::Time stamp = msg->header.stamp;
     if (navigator_->options().use_scan_obstacles && navigator_->has_map()) {
       if (const auto laser = PoseAt(msg->header.frame_id, stamp)) {
@@ -239,25 +239,35 @@ class NavNode {
 
   void Stop() { cmd_pub_.publish(geometry_msgs::Twist()); }
 
-  /// Pose of frame in the map frame at stamp (ros::Time(0): the latest), and in *at the time
-  /// it holds for. Waits up to tf_wait_s of wall time for the transform to arrive (sim time
-  /// stands still in lockstep), then takes the latest with a warning; nullopt when there is none.
+  /// Pose of frame in the map frame and in *at the time it holds for: with stamp zero the
+  /// latest; otherwise the frame in the odometry frame at stamp under the latest map -> odom
+  /// correction (how a robot places a scan: its odometry then, its localisation now; nothing
+  /// waits for the SLAM's answer to this very scan). In lockstep it waits up to tf_wait_s of
+  /// wall time for the odometry at stamp (sim time stands still meanwhile); otherwise, or after
+  /// that, it takes the latest (a robot whose odometry stalled must not stall the node).
+  /// nullopt when there is none.
   std::optional<Pose2> PoseAt(const std::string& frame, const ros::Time& stamp,
                               ros::Time* at = nullptr) {
-    if (!stamp.isZero()) {
-      const ros::WallTime deadline = ros::WallTime::now() + ros::WallDuration(tf_wait_s_);
-      while (!tf_buffer_.canTransform(map_frame_, frame, stamp)) {
-        if (ros::WallTime::now() >= deadline || !ros::ok()) {
-          ROS_WARN_THROTTLE(5.0, "explore_nav: no %s -> %s at %.3f s after %.2f s: the latest",
-                            map_frame_.c_str(), frame.c_str(), stamp.toSec(), tf_wait_s_);
-          return PoseAt(frame, ros::Time(0), at);
-        }
-        ros::WallDuration(0.0005).sleep();
-      }
-    }
     try {
+      if (!stamp.isZero()) {
+        const double wait_s = control_on_scan_ ? tf_wait_s_ : 0.0;
+        const ros::WallTime deadline = ros::WallTime::now() + ros::WallDuration(wait_s);
+        for (;;) {
+          if (tf_buffer_.canTransform(map_frame_, ros::Time(0), frame, stamp, odom_frame_)) {
+            if (at != nullptr) *at = stamp;
+            return PoseOf(tf_buffer_.lookupTransform(map_frame_, ros::Time(0), frame, stamp,
+                                                     odom_frame_));
+          }
+          if (ros::WallTime::now() >= deadline || !ros::ok()) break;
+          ros::WallDuration(0.0005).sleep();
+        }
+        if (wait_s > 0.0) {
+          ROS_WARN_THROTTLE(5.0, "explore_nav: no %s -> %s at %.3f s after %.2f s: the latest",
+                            odom_frame_.c_str(), frame.c_str(), stamp.toSec(), wait_s);
+        }
+      }
       const geometry_msgs::TransformStamped tf =
-          tf_buffer_.lookupTransform(map_frame_, frame, stamp);
+          tf_buffer_.lookupTransform(map_frame_, frame, ros::Time(0));
       if (at != nullptr) *at = tf.header.stamp;
       return PoseOf(tf);
     } catch (const tf2::TransformException& e) {
@@ -356,7 +366,7 @@ class NavNode {
   ros::Time last_costmap_pub_;
   double controller_hz_ = 10.0, costmap_period_s_ = 1.0, tf_wait_s_ = 0.5;
   bool control_on_scan_ = false;
-  std::string map_frame_ = "map", base_frame_ = "base_link";
+  std::string map_frame_ = "map", base_frame_ = "base_link", odom_frame_ = "odom";
 };
 
 }  // namespace

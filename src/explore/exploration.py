@@ -220,12 +220,12 @@ class Episode:
         """bool [n]: valid targets on the current map that are not spent; with
         actions.frontier_targets_only, those next to a frontier if there are any."""
         m = self.obs.map
-        valid = self.actions.valid_mask(m.grid, m.resolution_m, m.origin_xy_m) & ~self.spent
-        if self.cfg.actions.frontier_targets_only:
-            near = valid & self.actions.frontier_mask(m.grid, m.resolution_m, m.origin_xy_m)
-            if near.any():
-                return near
-        return valid
+        if not self.cfg.actions.frontier_targets_only:
+            return self.actions.valid_mask(m.grid, m.resolution_m, m.origin_xy_m) & ~self.spent
+        valid, near = self.actions.target_masks(m.grid, m.resolution_m, m.origin_xy_m)
+        valid &= ~self.spent
+        targets = valid & near
+        return targets if targets.any() else valid
 
     def acting_mask(self, valid_only: bool) -> np.ndarray:
         """bool [n]: what a greedy host lets an agent pick: valid targets only, or (for an agent

@@ -90,10 +90,45 @@ class ActionSpace:
 
         within_window=False: points outside the window are judged by the map alone (goals of
         policies that do not use the action grid); otherwise they are padding (obstacle)."""
+        return self._classify(points, grid, resolution_m, origin_xy_m, within_window, False)[0]
+
+    def valid_mask(
+        self, grid: np.ndarray, resolution_m: float, origin_xy_m: Sequence[float]
+    ) -> np.ndarray:
+        """bool [n]: True where the target is valid (for act(mask=...))."""
+        return self.classify(grid, resolution_m, origin_xy_m) == VALID
+
+    def target_masks(
+        self, grid: np.ndarray, resolution_m: float, origin_xy_m: Sequence[float]
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """(valid, near frontier), bool [n] each, from one pass over the grid: valid_mask, and
+        True where the target lies within frontier_radius_m of a frontier cell of the window
+        (eq. 3.10's rescue radius; all False without frontiers)."""
+        classes, near = self._classify(self.points, grid, resolution_m, origin_xy_m, True, True)
+        return classes == VALID, near
+
+    def frontier_mask(
+        self, grid: np.ndarray, resolution_m: float, origin_xy_m: Sequence[float]
+    ) -> np.ndarray:
+        """bool [n]: the near-frontier half of target_masks."""
+        return self.target_masks(grid, resolution_m, origin_xy_m)[1]
+
+    def _classify(
+        self,
+        points: np.ndarray,
+        grid: np.ndarray,
+        resolution_m: float,
+        origin_xy_m: Sequence[float],
+        within_window: bool,
+        frontier_needed: bool,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """The classes of points (classify_points) and whether each lies within
+        frontier_radius_m of a frontier cell (all False unless frontier_needed)."""
         a = self.cfg.actions
         thr = self.cfg.grid.occupied_threshold
         points = np.asarray(points, np.float64).reshape(-1, 2)
         out = np.full(len(points), UNKNOWN, np.int8)
+        near = np.zeros(len(points), bool)
         col = np.floor((points[:, 0] - origin_xy_m[0]) / resolution_m).astype(np.int64)
         row = np.floor((points[:, 1] - origin_xy_m[1]) / resolution_m).astype(np.int64)
         on = (col >= 0) & (col < grid.shape[1]) & (row >= 0) & (row < grid.shape[0])
@@ -106,36 +141,16 @@ class ActionSpace:
             # Distance from each cell centre to the nearest occupied cell centre [m].
             d_occ = distance_transform_edt(~occupied) * resolution_m
             status[d_occ[r, c] <= a.obstacle_clearance_m] = OBSTACLE
-        if a.frontier_radius_m > 0:
+        if a.frontier_radius_m > 0 or frontier_needed:
             d_fr = self._frontier_distance(grid, resolution_m, origin_xy_m, within_window)
             if d_fr is not None:
-                rescue = (status == UNKNOWN) & (d_fr[r, c] <= a.frontier_radius_m)
-                status[rescue] = VALID
+                near[on] = d_fr[r, c] <= a.frontier_radius_m
+                if a.frontier_radius_m > 0:
+                    status[(status == UNKNOWN) & near[on]] = VALID
         out[on] = status
         if within_window:
             out[~self.window.in_area(points[:, 0], points[:, 1])] = OBSTACLE
-        return out
-
-    def valid_mask(
-        self, grid: np.ndarray, resolution_m: float, origin_xy_m: Sequence[float]
-    ) -> np.ndarray:
-        """bool [n]: True where the target is valid (for act(mask=...))."""
-        return self.classify(grid, resolution_m, origin_xy_m) == VALID
-
-    def frontier_mask(
-        self, grid: np.ndarray, resolution_m: float, origin_xy_m: Sequence[float]
-    ) -> np.ndarray:
-        """bool [n]: True where the target lies within frontier_radius_m of a frontier cell of
-        the window (eq. 3.10's rescue radius); all False without frontiers."""
-        d_fr = self._frontier_distance(grid, resolution_m, origin_xy_m, within_window=True)
-        out = np.zeros(self.n, bool)
-        if d_fr is None:
-            return out
-        col = np.floor((self.points[:, 0] - origin_xy_m[0]) / resolution_m).astype(np.int64)
-        row = np.floor((self.points[:, 1] - origin_xy_m[1]) / resolution_m).astype(np.int64)
-        on = (col >= 0) & (col < grid.shape[1]) & (row >= 0) & (row < grid.shape[0])
-        out[on] = d_fr[row[on], col[on]] <= self.cfg.actions.frontier_radius_m
-        return out
+        return out, near
 
     def _frontier_distance(
         self,

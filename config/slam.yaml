@@ -65,6 +65,8 @@ sequential_matcher:               # keyframe vs running buffer; also refines nea
   refine_translation_weight: 2.0  # keeps the fit near the lattice optimum [1/m]
   refine_rotation_weight: 5.0     # [1/rad]
   refine_max_iterations: 10       # [-]
+  refine_step_tolerance: 1.0e-3   # the fit (ceres::TinySolver) stops at a step below this, in grid cells and fine angle steps [-]
+  refine_point_spacing_m: 0.0     # the fit uses one scan point per cell of this size; 0 = every point [m]
 
 loop_matcher:                     # wide, coarse search that proposes loop closures
   search_window_m: 4.0            # [m]

@@ -96,7 +96,9 @@ void BindSlam(py::module_& m) {
       .def_readwrite("refine", &MO::refine)
       .def_readwrite("refine_translation_weight", &MO::refine_translation_weight)
       .def_readwrite("refine_rotation_weight", &MO::refine_rotation_weight)
-      .def_readwrite("refine_max_iterations", &MO::refine_max_iterations);
+      .def_readwrite("refine_max_iterations", &MO::refine_max_iterations)
+      .def_readwrite("refine_step_tolerance", &MO::refine_step_tolerance)
+      .def_readwrite("refine_point_spacing_m", &MO::refine_point_spacing_m);
   s.def("default_loop_matcher_options", &DefaultLoopMatcherOptions);
   s.def("default_tracking_matcher_options", &DefaultTrackingMatcherOptions);
 

@@ -5,8 +5,9 @@
 #include <cstdint>
 #include <limits>
 #include <tuple>
+#include <utility>
 
-#include <ceres/ceres.h>
+#include <ceres/tiny_solver.h>
 
 #include "explore/slam/field_cost.hpp"
 #include "explore/slam/likelihood_grid.hpp"
@@ -129,45 +130,83 @@ struct Candidate {
   double x, y, yaw;
 };
 
-struct PriorCost {
-  double x0, y0, yaw0, translation_weight, rotation_weight;
-  template <typename T>
-  bool operator()(const T* pose, T* residual) const {
-    residual[0] = translation_weight * (pose[0] - x0);
-    residual[1] = translation_weight * (pose[1] - y0);
-    residual[2] = rotation_weight * (pose[2] - yaw0);
+// The refinement's least-squares problem for ceres::TinySolver in local, scaled parameters
+// u = ((x - x0) / res, (y - y0) / res, (yaw - yaw0) / fine_angle_step): steps of the lattice are
+// about 1, so one parameter tolerance means the same fraction of a cell and of an angle step.
+// Residuals: FieldCost's one per point, then the prior
+//   r_x = t_w (x - x0),  r_y = t_w (y - y0),  r_yaw = r_w (yaw - yaw0),
+// which keeps the fit near the lattice optimum.
+class RefineProblem {
+ public:
+  using Scalar = double;
+  enum { NUM_RESIDUALS = Eigen::Dynamic, NUM_PARAMETERS = 3 };
+
+  RefineProblem(const FieldCost* field, const Pose2& start, double res_m, double angle_step_rad,
+                double translation_weight, double rotation_weight)
+      : field_(field),
+        start_(start),
+        scale_{res_m, res_m, angle_step_rad},
+        prior_{translation_weight, translation_weight, rotation_weight},
+        n_points_(field->num_residuals()),
+        rowmajor_(static_cast<size_t>(3) * n_points_) {}
+
+  int NumResiduals() const { return n_points_ + 3; }
+
+  Pose2 PoseAt(const double* u) const {
+    return {start_.x + scale_[0] * u[0], start_.y + scale_[1] * u[1],
+            start_.yaw + scale_[2] * u[2]};
+  }
+
+  // jacobian: column-major, NumResiduals() x 3 (Eigen's default, as TinySolver expects).
+  bool operator()(const double* u, double* residuals, double* jacobian) const {
+    const Pose2 p = PoseAt(u);
+    const double pose[3] = {p.x, p.y, p.yaw};
+    const double* params[] = {pose};
+    double* jac_rows[] = {rowmajor_.data()};
+    if (!field_->Evaluate(params, residuals, jacobian != nullptr ? jac_rows : nullptr)) {
+      return false;
+    }
+    const int n = NumResiduals();
+    for (int k = 0; k < 3; ++k) residuals[n_points_ + k] = prior_[k] * scale_[k] * u[k];
+    if (jacobian == nullptr) return true;
+    for (int k = 0; k < 3; ++k) {
+      double* col = jacobian + static_cast<ptrdiff_t>(k) * n;
+      for (int i = 0; i < n_points_; ++i) col[i] = rowmajor_[3 * i + k] * scale_[k];
+      for (int m = 0; m < 3; ++m) col[n_points_ + m] = m == k ? prior_[k] * scale_[k] : 0.0;
+    }
     return true;
   }
+
+ private:
+  const FieldCost* field_;
+  Pose2 start_;
+  double scale_[3];
+  double prior_[3];
+  int n_points_;
+  mutable std::vector<double> rowmajor_;
 };
 
 Pose2 Refine(const LikelihoodGrid& grid, const std::vector<Eigen::Vector2f>& points,
              const Pose2& start, const CorrelativeScanMatcherOptions& o) {
   const FieldCost::Interpolator interpolator(grid.cells().data(), grid.width(), grid.height());
-  double pose[3] = {start.x, start.y, start.yaw};
-  ceres::Problem::Options problem_options;
-  ceres::Problem problem(problem_options);
   const double weight = 1.0 / std::sqrt(static_cast<double>(points.size()));
-  auto* field = new FieldCost(&interpolator, &points, grid.origin_m().x(), grid.origin_m().y(),
-                              1.0 / grid.resolution_m(), weight);
-  problem.AddResidualBlock(field, nullptr, pose);
-  problem.AddResidualBlock(new ceres::AutoDiffCostFunction<PriorCost, 3, 3>(new PriorCost{
-                               start.x, start.y, start.yaw, o.refine_translation_weight,
-                               o.refine_rotation_weight}),
-                           nullptr, pose);
-  ceres::Solver::Options solver;
-  solver.linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;
-  solver.max_num_iterations = o.refine_max_iterations;
-  solver.num_threads = 1;
-  solver.logging_type = ceres::SILENT;
-  ceres::Solver::Summary summary;
-  ceres::Solve(solver, &problem, &summary);
+  const FieldCost field(&interpolator, &points, grid.origin_m().x(), grid.origin_m().y(),
+                        1.0 / grid.resolution_m(), weight);
+  const RefineProblem problem(&field, start, grid.resolution_m(), o.fine_angle_step_rad,
+                              o.refine_translation_weight, o.refine_rotation_weight);
+  ceres::TinySolver<RefineProblem> solver;
+  solver.options.max_num_iterations = o.refine_max_iterations;
+  solver.options.parameter_tolerance = o.refine_step_tolerance;
+  Eigen::Vector3d u = Eigen::Vector3d::Zero();
+  solver.Solve(problem, &u);
+  const Pose2 pose = problem.PoseAt(u.data());
   // A refinement that runs off the lattice optimum's cell is not trusted.
-  if (!summary.IsSolutionUsable() ||
-      std::hypot(pose[0] - start.x, pose[1] - start.y) > 2.0 * grid.resolution_m() ||
-      std::abs(pose[2] - start.yaw) > 2.0 * o.fine_angle_step_rad + 1e-9) {
+  if (!std::isfinite(pose.x) || !std::isfinite(pose.y) || !std::isfinite(pose.yaw) ||
+      std::hypot(pose.x - start.x, pose.y - start.y) > 2.0 * grid.resolution_m() ||
+      std::abs(pose.yaw - start.yaw) > 2.0 * o.fine_angle_step_rad + 1e-9) {
     return start;
   }
-  return {pose[0], pose[1], NormalizeAngle(pose[2])};
+  return {pose.x, pose.y, NormalizeAngle(pose.yaw)};
 }
 
 }  // namespace
@@ -234,10 +273,19 @@ MatchResult CorrelativeScanMatcher::Match(const CorrelationMap& map,
   const double coarse_res = factor * res;
   const Eigen::Vector2d g(guess.x, guess.y);
 
+  // The scan thinned for each stage; stages with the same spacing share one filtering.
+  std::vector<std::pair<double, std::vector<Eigen::Vector2f>>> thinned;
+  thinned.reserve(3);  // one per stage: references to the entries stay valid
+  auto thin = [&](double spacing_m) -> const std::vector<Eigen::Vector2f>& {
+    if (spacing_m <= 0.0) return scan_points_m;
+    for (const auto& [spacing, points] : thinned) {
+      if (spacing == spacing_m) return points;
+    }
+    return thinned.emplace_back(spacing_m, VoxelFilter(scan_points_m, spacing_m)).second;
+  };
+
   // Coarse: every angle of the window, translations in steps of factor fine cells.
-  const std::vector<Eigen::Vector2f> coarse_points =
-      o.coarse_point_spacing_m > 0.0 ? VoxelFilter(scan_points_m, o.coarse_point_spacing_m)
-                                     : scan_points_m;
+  const std::vector<Eigen::Vector2f>& coarse_points = thin(o.coarse_point_spacing_m);
   const int half_c = std::max(0, static_cast<int>(std::ceil(o.search_window_m / coarse_res)));
   const int side_c = 2 * half_c + 1;
   const int n_coarse_angles =
@@ -293,9 +341,7 @@ MatchResult CorrelativeScanMatcher::Match(const CorrelationMap& map,
   const int side_f = factor;
   const int n_fine_angles =
       std::max(0, static_cast<int>(std::round(o.coarse_angle_step_rad / o.fine_angle_step_rad)));
-  const std::vector<Eigen::Vector2f> fine_points =
-      o.fine_point_spacing_m > 0.0 ? VoxelFilter(scan_points_m, o.fine_point_spacing_m)
-                                   : scan_points_m;
+  const std::vector<Eigen::Vector2f>& fine_points = thin(o.fine_point_spacing_m);
   const double fine_norm =
       1.0 / (LikelihoodGrid::kMaxValue * static_cast<double>(fine_points.size()));
   Candidate best{-1.0, 0.0, guess.x, guess.y, guess.yaw};
@@ -363,7 +409,7 @@ MatchResult CorrelativeScanMatcher::Match(const CorrelationMap& map,
   cov(2, 2) = std::max(o.min_yaw_variance_rad2, anorm > 0.0 ? saa / anorm * scale : 0.0);
   result.covariance = cov;
 
-  if (o.refine) result.pose = Refine(fine, scan_points_m, result.pose, o);
+  if (o.refine) result.pose = Refine(fine, thin(o.refine_point_spacing_m), result.pose, o);
   return result;
 }
 

@@ -2,6 +2,7 @@
 #include "explore/slam/slam.hpp"
 
 #include "explore/grid/grid_map.hpp"
+#include "explore/slam/field_cost.hpp"
 #include "explore/grid/world.hpp"
 
 #include <algorithm>
@@ -95,6 +96,52 @@ TEST(CorrelativeScanMatcher, RecoversAKnownTransform) {
   EXPECT_LT(std::hypot(m.pose.x - b.x, m.pose.y - b.y), 0.01);
   EXPECT_LT(std::abs(NormalizeAngle(m.pose.yaw - b.yaw)), 0.5 * M_PI / 180.0);
   EXPECT_GT(m.covariance.determinant(), 0.0);
+}
+
+TEST(CorrelativeScanMatcher, RefinementReachesTheMinimumOfItsCost) {
+  // The refinement minimises 1/2 sum_i (w (1 - v_i / kMaxValue))^2 plus the prior
+  // 1/2 (t_w^2 |t - t0|^2 + r_w^2 (yaw - yaw0)^2) around the lattice optimum (t0, yaw0).
+  const auto world = RingWorld();
+  const Pose2 a{-3.7, -2.6, 0.3};
+  const Pose2 b = Compose(a, Pose2{0.131, -0.047, 0.0312});
+  const PointScan sa = PreprocessScan(Scan(world, a, 0.0, nullptr), Pose2{}, {});
+  const PointScan sb = PreprocessScan(Scan(world, b, 0.1, nullptr), Pose2{}, {});
+  CorrelativeScanMatcherOptions o;
+  const CorrelationMap map = CorrelativeScanMatcher(o).BuildMap(
+      TransformPoints(sa.points_m, a), Eigen::Vector2d(-10, -10), Eigen::Vector2d(10, 10));
+  const Pose2 guess = Compose(b, Pose2{0.05, 0.03, -0.02});
+  o.refine = false;
+  const Pose2 lattice = CorrelativeScanMatcher(o).Match(map, sb.points_m, guess, true).pose;
+  o.refine = true;
+  const Pose2 refined = CorrelativeScanMatcher(o).Match(map, sb.points_m, guess, true).pose;
+
+  const FieldCost::Interpolator interpolator(map.fine.cells().data(), map.fine.width(),
+                                             map.fine.height());
+  const FieldCost field(&interpolator, &sb.points_m, map.fine.origin_m().x(),
+                        map.fine.origin_m().y(), 1.0 / map.fine.resolution_m(),
+                        1.0 / std::sqrt(static_cast<double>(sb.points_m.size())));
+  auto cost = [&](const Pose2& p) {
+    const double pose[3] = {p.x, p.y, p.yaw};
+    const double* params[] = {pose};
+    std::vector<double> r(field.num_residuals());
+    EXPECT_TRUE(field.Evaluate(params, r.data(), nullptr));
+    double c = 0.0;
+    for (double v : r) c += v * v;
+    const double tw = o.refine_translation_weight, rw = o.refine_rotation_weight;
+    c += tw * tw * (std::pow(p.x - lattice.x, 2) + std::pow(p.y - lattice.y, 2)) +
+         rw * rw * std::pow(p.yaw - lattice.yaw, 2);
+    return 0.5 * c;
+  };
+  const double best = cost(refined);
+  EXPECT_LT(best, cost(lattice));
+  for (const Pose2& step : {Pose2{1e-3, 0, 0}, Pose2{0, 1e-3, 0}, Pose2{0, 0, 2e-4}}) {
+    EXPECT_LE(best, cost({refined.x + step.x, refined.y + step.y, refined.yaw + step.yaw}));
+    EXPECT_LE(best, cost({refined.x - step.x, refined.y - step.y, refined.yaw - step.yaw}));
+  }
+  // A thinned scan fits nearly as well.
+  o.refine_point_spacing_m = 0.05;
+  const Pose2 thinned = CorrelativeScanMatcher(o).Match(map, sb.points_m, guess, true).pose;
+  EXPECT_LT(std::hypot(thinned.x - refined.x, thinned.y - refined.y), 0.005);
 }
 
 TEST(CorrelativeScanMatcher, NoMapGivesZeroResponse) {

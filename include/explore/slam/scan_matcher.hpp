@@ -57,6 +57,11 @@ struct CorrelativeScanMatcherOptions {
   double refine_translation_weight = 2.0;
   double refine_rotation_weight = 5.0;
   int refine_max_iterations = 10;
+  /// The refinement stops when a step is below this, in cells of the grid and fine angle steps
+  /// (relative to the step from the lattice pose: ceres::TinySolver's parameter tolerance).
+  double refine_step_tolerance = 1e-3;
+  /// The refinement fits the scan thinned to one point per cell of this size (0: all), metres.
+  double refine_point_spacing_m = 0.0;
 };
 
 /// Outcome of one match.

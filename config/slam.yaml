@@ -19,6 +19,7 @@ scan_buffer_size: 70              # ... and at most this many keyframes [-]
 track_scans: true                 # match every non-keyframe scan on the running buffer (laser odometry)
 min_tracking_response: 0.3        # tracking matches below this fall back to odometry [0-1]
 min_sequential_response: 0.1      # keyframe matches below this fall back to odometry [0-1]
+sequential_narrow_first: true     # match a keyframe in the tracking window first; the wide window only when that is weak (< min_tracking_response) or at its edge
 odometry_translation_stddev_m: 0.1   # covariance of such an odometry edge, translation [m]
 odometry_rotation_stddev_rad: 0.1    # ... rotation [rad]
 

@@ -128,6 +128,7 @@ struct Candidate {
   double score;  // penalised response
   double response;
   double x, y, yaw;
+  bool at_edge;  // on the outermost ring of coarse translations or angles
 };
 
 // The refinement's least-squares problem for ceres::TinySolver in local, scaled parameters
@@ -303,7 +304,10 @@ MatchResult CorrelativeScanMatcher::Match(const CorrelationMap& map,
         const double response = scores[(j + half_c) * side_c + i + half_c] * coarse_norm;
         const double dx = i * coarse_res, dy = j * coarse_res;
         const double score = penalize ? response * Penalty(dx, dy, dyaw) : response;
-        candidates.push_back({score, response, guess.x + dx, guess.y + dy, guess.yaw + dyaw});
+        const bool at_edge = (half_c > 0 && (std::abs(i) == half_c || std::abs(j) == half_c)) ||
+                             (n_coarse_angles > 0 && std::abs(a) == n_coarse_angles);
+        candidates.push_back(
+            {score, response, guess.x + dx, guess.y + dy, guess.yaw + dyaw, at_edge});
       }
     }
   }
@@ -344,7 +348,7 @@ MatchResult CorrelativeScanMatcher::Match(const CorrelationMap& map,
   const std::vector<Eigen::Vector2f>& fine_points = thin(o.fine_point_spacing_m);
   const double fine_norm =
       1.0 / (LikelihoodGrid::kMaxValue * static_cast<double>(fine_points.size()));
-  Candidate best{-1.0, 0.0, guess.x, guess.y, guess.yaw};
+  Candidate best{-1.0, 0.0, guess.x, guess.y, guess.yaw, false};
   for (size_t k = 0; k < n_best; ++k) {
     const Candidate& c = candidates[k];
     for (int a = -n_fine_angles; a <= n_fine_angles; ++a) {
@@ -356,13 +360,14 @@ MatchResult CorrelativeScanMatcher::Match(const CorrelationMap& map,
           const double x = c.x + (lo_f + i) * res, y = c.y + (lo_f + j) * res;
           const double score =
               penalize ? response * Penalty(x - guess.x, y - guess.y, yaw - guess.yaw) : response;
-          if (score > best.score) best = {score, response, x, y, yaw};
+          if (score > best.score) best = {score, response, x, y, yaw, c.at_edge};
         }
       }
     }
   }
   result.pose = {best.x, best.y, NormalizeAngle(best.yaw)};
   result.response = best.response;
+  result.at_window_edge = best.at_edge;
   if (best.score <= 0.0) return result;
 
   // Covariance from the spread of near-best responses (Karto): positions at the best heading,

@@ -203,8 +203,17 @@ void Slam::AddMatchEdge(int from, int to, const Pose2& to_pose, const Eigen::Mat
 
 void Slam::AddSequentialEdge(int id, const Pose2& guess) {
   // The cached grid of the running buffer as it was after the previous keyframe.
-  const MatchResult m = sequential_matcher_.Match(local_map_, keyframes_[id].scan.points_m, guess,
-                                                  true);
+  const std::vector<Eigen::Vector2f>& points = keyframes_[id].scan.points_m;
+  MatchResult m;
+  bool settled = false;
+  if (options_.sequential_narrow_first) {
+    m = tracking_matcher_.Match(local_map_, points, guess, true);
+    settled = m.response >= options_.min_tracking_response && !m.at_window_edge;
+  }
+  if (!settled) {
+    ++stats_.wide_sequential_matches;
+    m = sequential_matcher_.Match(local_map_, points, guess, true);
+  }
   stats_.last_response = m.response;
   const int prev = id - 1;
   if (m.response >= options_.min_sequential_response) {

@@ -342,6 +342,28 @@ TEST(Slam, RejectsLoopClosuresThatContradictTheGraph) {
   EXPECT_LT(gated, 0.05);
 }
 
+TEST(Slam, AKeyframeOutsideTheNarrowWindowFallsBackToTheWideOne) {
+  // Odometry slips 0.25 m sideways once (past the tracking window's reach, inside the
+  // sequential window): that keyframe's narrow match is weak or at its edge, the wide one finds
+  // the true pose.
+  const auto world = RingWorld();
+  std::mt19937 rng(3);
+  const std::vector<Pose2> path = RingPath(0.05, 0.3);
+  const Pose2 slip{0.0, 0.25, 0.0};
+  Slam slam;
+  int narrow_wide_before = 0;
+  for (size_t i = 0; i < path.size(); ++i) {
+    const Pose2 odom = i < 40 ? path[i] : Compose(path[i], slip);
+    if (i == 40) narrow_wide_before = slam.stats().wide_sequential_matches;
+    slam.AddScan(Scan(world, path[i], 0.125 * i, &rng), odom);
+  }
+  EXPECT_GT(slam.stats().wide_sequential_matches, narrow_wide_before);
+  EXPECT_LT(static_cast<double>(slam.stats().wide_sequential_matches), 0.2 * slam.stats().keyframes);
+  const Pose2 end = slam.CurrentPose();
+  EXPECT_LT(std::hypot(end.x - path.back().x, end.y - path.back().y), 0.02);
+  EXPECT_LT(std::abs(NormalizeAngle(end.yaw - path.back().yaw)), 0.01);
+}
+
 TEST(Slam, StandingStillAddsNothing) {
   const auto world = RingWorld();
   Slam slam;

@@ -73,6 +73,9 @@ struct MatchResult {
   /// Covariance of (x, y) from the spread of the coarse responses over the whole window, at the
   /// best coarse heading: large when the window holds several good matches (a corridor), m^2.
   Eigen::Matrix2d coarse_covariance = Eigen::Matrix2d::Identity();
+  /// The best pose came from the outermost coarse translations or angles of the window: the
+  /// true optimum may lie outside it.
+  bool at_window_edge = false;
 };
 
 /// The fine likelihood grid of a set of map points and its coarse bound, built once and matched

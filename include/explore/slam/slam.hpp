@@ -47,6 +47,11 @@ struct SlamOptions {
   double min_tracking_response = 0.3;
   /// Sequential matches below this response fall back to odometry.
   double min_sequential_response = 0.1;
+  /// Matches a keyframe in the tracking matcher's narrow window first and keeps that match when
+  /// it reaches min_tracking_response away from the window's edge; the sequential matcher's wide
+  /// search runs only otherwise. With track_scans the guess is a tracked pose moved by one scan
+  /// of odometry, so the wide window is rarely needed.
+  bool sequential_narrow_first = true;
   /// Covariance of such an odometry fallback edge: metres and radians (standard deviations).
   double odometry_translation_stddev_m = 0.1;
   double odometry_rotation_stddev_rad = 0.1;
@@ -98,6 +103,7 @@ struct SlamStats {
   int skipped_scans = 0;      ///< scans with too few valid points
   int keyframes = 0;
   int odometry_fallbacks = 0; ///< sequential matches below min_sequential_response
+  int wide_sequential_matches = 0; ///< keyframes the narrow window did not settle
   int tracked_scans = 0;      ///< non-keyframe scans matched on the running buffer
   int tracking_fallbacks = 0; ///< tracking matches below min_tracking_response
   int near_chain_links = 0;

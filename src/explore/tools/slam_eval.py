@@ -475,6 +475,7 @@ def main(argv: list[str] | None = None) -> int:
             "loop_rejections": stats.loop_rejections,
             "near_chain_links": stats.near_chain_links,
             "odometry_fallbacks": stats.odometry_fallbacks,
+            "wide_sequential_matches": stats.wide_sequential_matches,
             "tracking_fallbacks": stats.tracking_fallbacks,
             "non_keyframe_poses": args.non_keyframe_poses,
             "relations_frame": args.relations_frame,

@@ -16,6 +16,8 @@ keyframes:                        # open_karto's defaults
 min_scan_points: 20               # scans with fewer hit points are skipped [-]
 scan_buffer_distance_m: 10.0      # running buffer: latest keyframes up to this much travel [m]
 scan_buffer_size: 70              # ... and at most this many keyframes [-]
+scan_buffer_slack_keyframes: 10   # its grid is extended per keyframe, built again once it holds this many more than the buffer (or after an optimisation) [-]
+scan_buffer_margin_m: 2.0         # the grid reaches this far past the buffer's points, room for new keyframes [m]
 track_scans: true                 # match every non-keyframe scan on the running buffer (laser odometry)
 min_tracking_response: 0.3        # tracking matches below this fall back to odometry [0-1]
 min_sequential_response: 0.1      # keyframe matches below this fall back to odometry [0-1]

@@ -130,6 +130,8 @@ void BindSlam(py::module_& m) {
       .def_readwrite("min_scan_points", &SlamOptions::min_scan_points)
       .def_readwrite("scan_buffer_distance_m", &SlamOptions::scan_buffer_distance_m)
       .def_readwrite("scan_buffer_size", &SlamOptions::scan_buffer_size)
+      .def_readwrite("scan_buffer_slack_keyframes", &SlamOptions::scan_buffer_slack_keyframes)
+      .def_readwrite("scan_buffer_margin_m", &SlamOptions::scan_buffer_margin_m)
       .def_readwrite("track_scans", &SlamOptions::track_scans)
       .def_readwrite("min_tracking_response", &SlamOptions::min_tracking_response)
       .def_readwrite("min_sequential_response", &SlamOptions::min_sequential_response)
@@ -169,7 +171,8 @@ void BindSlam(py::module_& m) {
       .def_readonly("near_chain_s", &SlamStats::near_chain_s)
       .def_readonly("loop_s", &SlamStats::loop_s)
       .def_readonly("optimize_s", &SlamStats::optimize_s)
-      .def_readonly("local_map_s", &SlamStats::local_map_s);
+      .def_readonly("local_map_s", &SlamStats::local_map_s)
+      .def_readonly("local_map_builds", &SlamStats::local_map_builds);
 
   py::class_<ScanReference>(s, "ScanReference")
       .def_readonly("keyframe", &ScanReference::keyframe)

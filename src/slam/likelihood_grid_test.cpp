@@ -72,5 +72,34 @@ TEST(CoarseGrid, ScoresBoundTheFineScoresOfTheTranslationsTheyCover) {
   }
 }
 
+TEST(LikelihoodGrid, AddingPointsEqualsBuildingWithThem) {
+  // Points more than a cell apart (the voxel filter keeps each as it is): a grid built from A and
+  // extended by B, with its coarse level updated, equals the grids built from A and B at once.
+  std::vector<Eigen::Vector2f> a, b;
+  for (int i = 0; i < 8; ++i) a.emplace_back(0.03f + 0.05f * i, 0.06f);
+  for (int i = 0; i < 5; ++i) b.emplace_back(0.31f, 0.09f + 0.033f * i);
+  std::vector<Eigen::Vector2f> both = a;
+  both.insert(both.end(), b.begin(), b.end());
+  const Eigen::Vector2d lo(0.0, 0.0), hi(0.43, 0.27);
+  LikelihoodGrid grown = LikelihoodGrid::Build(a, lo, hi, 0.02, 0.03);
+  const LikelihoodGrid whole = LikelihoodGrid::Build(both, lo, hi, 0.02, 0.03);
+  for (int factor : {3, 4}) {
+    LikelihoodGrid fine = grown;
+    CoarseGrid coarse = CoarseGrid::Build(fine, factor);
+    const CellBox changed = fine.Add(b, 0.03);
+    EXPECT_FALSE(changed.empty());
+    coarse.Update(fine, changed);
+    const CoarseGrid expected = CoarseGrid::Build(whole, factor);
+    for (int y = 0; y < whole.height(); ++y) {
+      for (int x = 0; x < whole.width(); ++x) {
+        ASSERT_EQ(fine.at(x, y), whole.at(x, y)) << x << "," << y;
+        ASSERT_EQ(coarse.at(x, y), expected.at(x, y)) << "factor " << factor << " " << x << "," << y;
+      }
+    }
+  }
+  // Nothing to add: nothing changes.
+  EXPECT_TRUE(grown.Add({}, 0.03).empty());
+}
+
 }  // namespace
 }  // namespace explore::slam

@@ -223,15 +223,20 @@ double CorrelativeScanMatcher::Penalty(double dx_m, double dy_m, double dyaw_rad
   return d * a;
 }
 
-CorrelationMap CorrelativeScanMatcher::BuildMap(const std::vector<Eigen::Vector2f>& map_points_m,
-                                                const Eigen::Vector2d& min_m,
-                                                const Eigen::Vector2d& max_m) const {
-  CorrelationMap map;
-  if (map_points_m.empty()) return map;
+double CorrelativeScanMatcher::SmearReach() const {
   // Zero cells past the smear, at least factor / 2 deep: the coarse cells just outside the
   // grid (not stored) then hold zero, so coarse scores bound fine ones up to the edge.
-  const double smear_reach =
-      3.0 * options_.smear_sigma_m + options_.resolution_m * (1 + std::max(1, options_.coarse_factor));
+  return 3.0 * options_.smear_sigma_m +
+         options_.resolution_m * (1 + std::max(1, options_.coarse_factor));
+}
+
+CorrelationMap CorrelativeScanMatcher::BuildMap(const std::vector<Eigen::Vector2f>& map_points_m,
+                                                const Eigen::Vector2d& min_m,
+                                                const Eigen::Vector2d& max_m,
+                                                double margin_m) const {
+  CorrelationMap map;
+  if (map_points_m.empty()) return map;
+  const double smear_reach = SmearReach() + std::max(0.0, margin_m);
   Eigen::Vector2d lo = Eigen::Vector2d::Constant(std::numeric_limits<double>::max());
   Eigen::Vector2d hi = -lo;
   for (const Eigen::Vector2f& p : map_points_m) {
@@ -247,9 +252,25 @@ CorrelationMap CorrelativeScanMatcher::BuildMap(const std::vector<Eigen::Vector2
   return map;
 }
 
-MatchResult CorrelativeScanMatcher::Match(const std::vector<Eigen::Vector2f>& map_points_m,
-                                          const std::vector<Eigen::Vector2f>& scan_points_m,
-                                          const Pose2& guess, bool penalize) const {
+bool CorrelativeScanMatcher::ExtendMap(CorrelationMap* map,
+                                       const std::vector<Eigen::Vector2f>& map_points_m) const {
+  if (map->empty()) return false;
+  const LikelihoodGrid& fine = map->fine;
+  const double reach = SmearReach();
+  const Eigen::Vector2d lo = fine.origin_m() + Eigen::Vector2d::Constant(reach);
+  const Eigen::Vector2d hi = fine.origin_m() +
+                             fine.resolution_m() * Eigen::Vector2d(fine.width(), fine.height()) -
+                             Eigen::Vector2d::Constant(reach);
+  for (const Eigen::Vector2f& p : map_points_m) {
+    if (p.x() < lo.x() || p.y() < lo.y() || p.x() > hi.x() || p.y() > hi.y()) return false;
+  }
+  map->coarse.Update(fine, map->fine.Add(map_points_m, options_.smear_sigma_m));
+  return true;
+}
+
+CorrelationMap CorrelativeScanMatcher::BuildMapFor(
+    const std::vector<Eigen::Vector2f>& map_points_m,
+    const std::vector<Eigen::Vector2f>& scan_points_m, const Pose2& guess) const {
   // The grid covers where the scan can land.
   double reach = 0.0;
   for (const Eigen::Vector2f& p : scan_points_m) reach = std::max(reach, double(p.norm()));
@@ -257,7 +278,13 @@ MatchResult CorrelativeScanMatcher::Match(const std::vector<Eigen::Vector2f>& ma
       reach + options_.search_window_m + 3.0 * options_.smear_sigma_m +
       2.0 * options_.resolution_m * std::max(1, options_.coarse_factor));
   const Eigen::Vector2d g(guess.x, guess.y);
-  return Match(BuildMap(map_points_m, g - half_box, g + half_box), scan_points_m, guess, penalize);
+  return BuildMap(map_points_m, g - half_box, g + half_box);
+}
+
+MatchResult CorrelativeScanMatcher::Match(const std::vector<Eigen::Vector2f>& map_points_m,
+                                          const std::vector<Eigen::Vector2f>& scan_points_m,
+                                          const Pose2& guess, bool penalize) const {
+  return Match(BuildMapFor(map_points_m, scan_points_m, guess), scan_points_m, guess, penalize);
 }
 
 MatchResult CorrelativeScanMatcher::Match(const CorrelationMap& map,

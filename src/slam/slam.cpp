@@ -61,6 +61,9 @@ void Slam::Reset() {
   graph_.Clear();
   keyframes_.clear();
   local_map_ = CorrelationMap{};
+  local_map_newest_ = -1;
+  local_map_size_ = 0;
+  local_map_stale_ = false;
   map_to_odom_ = Pose2{};
   current_pose_ = Pose2{};
   last_odom_ = Pose2{};
@@ -130,13 +133,14 @@ bool Slam::AddScan(const LaserScan& scan, const Pose2& odom_pose) {
       ScopedTimer timer(&stats_.optimize_s);
       graph_.Optimize();
       ++stats_.optimizations;
+      local_map_stale_ = true;
     }
   }
   selector_.Accept(odom_pose);
   ++stats_.keyframes;
   {
     ScopedTimer timer(&stats_.local_map_s);
-    RebuildLocalMap(id);
+    UpdateLocalMap(id);
   }
   FinishScan(graph_.pose(id), odom_pose);
   return true;
@@ -152,15 +156,32 @@ void Slam::FinishScan(const Pose2& pose, const Pose2& odom_pose) {
   last_reference_ = {k, Between(graph_.pose(k), pose)};
 }
 
-void Slam::RebuildLocalMap(int id) {
+void Slam::UpdateLocalMap(int id) {
   const std::vector<int> buffer = RunningBuffer(id + 1);
+  // The grid holds the buffer of an earlier keyframe and every keyframe since: a superset of
+  // this buffer, which is a suffix of the keyframes.
+  if (options_.scan_buffer_slack_keyframes > 0 && !local_map_stale_ &&
+      local_map_newest_ == id - 1 &&
+      local_map_size_ + 1 - static_cast<int>(buffer.size()) <=
+          options_.scan_buffer_slack_keyframes &&
+      sequential_matcher_.ExtendMap(&local_map_, WorldPoints({id}))) {
+    local_map_newest_ = id;
+    ++local_map_size_;
+    return;
+  }
   const Pose2& p = graph_.pose(id);
   const CorrelativeScanMatcherOptions& o = options_.sequential_matcher;
   const double reach = options_.scan.max_range_m + o.search_window_m + 3.0 * o.smear_sigma_m +
                        2.0 * o.resolution_m * std::max(1, o.coarse_factor);
   const Eigen::Vector2d c(p.x, p.y);
-  local_map_ = sequential_matcher_.BuildMap(WorldPoints(buffer), c - Eigen::Vector2d::Constant(reach),
-                                            c + Eigen::Vector2d::Constant(reach));
+  local_map_ = sequential_matcher_.BuildMap(WorldPoints(buffer),
+                                            c - Eigen::Vector2d::Constant(reach),
+                                            c + Eigen::Vector2d::Constant(reach),
+                                            options_.scan_buffer_margin_m);
+  local_map_newest_ = id;
+  local_map_size_ = static_cast<int>(buffer.size());
+  local_map_stale_ = false;
+  ++stats_.local_map_builds;
 }
 
 std::vector<int> Slam::RunningBuffer(int id) const {
@@ -271,8 +292,12 @@ void Slam::LinkNearChains(int id) {
     }
     if (static_cast<int>(chain.size()) < options_.link_min_chain_size) continue;
     ++stats_.near_chain_attempts;
-    const MatchResult m =
-        sequential_matcher_.Match(WorldPoints(chain), keyframes_[id].scan.points_m, pose, false);
+    // The graph already links the chain nearby, so the offset is small: the narrow window, and
+    // the wide one only when the narrow optimum lies at its edge.
+    const std::vector<Eigen::Vector2f>& points = keyframes_[id].scan.points_m;
+    const CorrelationMap map = sequential_matcher_.BuildMapFor(WorldPoints(chain), points, pose);
+    MatchResult m = tracking_matcher_.Match(map, points, pose, false);
+    if (m.at_window_edge) m = sequential_matcher_.Match(map, points, pose, false);
     if (m.response < options_.link_min_response) continue;
     AddMatchEdge(ClosestNode(chain, m.pose), id, m.pose, m.covariance, EdgeType::kNearChain);
     ++stats_.near_chain_links;

@@ -331,6 +331,9 @@ TEST(Slam, RejectsLoopClosuresThatContradictTheGraph) {
   SlamStats stats;
   // The failure: without the consistency gate the false match closes a loop and the optimised
   // graph is bent by metres although odometry and scan matching were exact to centimetres.
+  // (Found with the running buffer's grid built at every keyframe; extending it instead
+  // happens to give that false match a lower response on this path.)
+  o.scan_buffer_slack_keyframes = 0;
   o.loop_max_mahalanobis = 0.0;
   const double ungated = MaxErrorOnComplexPath(o, &stats);
   EXPECT_GE(stats.loop_closures, 1);

@@ -8,6 +8,12 @@
 
 namespace explore::slam {
 
+/// A box of grid cells [x0, x1) x [y0, y1); empty when x0 >= x1 or y0 >= y1.
+struct CellBox {
+  int x0 = 0, y0 = 0, x1 = 0, y1 = 0;
+  bool empty() const { return x0 >= x1 || y0 >= y1; }
+};
+
 /// Cells hold round(255 * exp(-d^2 / (2 sigma^2))), d the distance in metres from the cell centre
 /// to the nearest map point (cut off at 3 sigma): Karto's smeared correlation grid, with the
 /// points placed at their exact positions so that interpolation between cells stays meaningful.
@@ -23,6 +29,11 @@ class LikelihoodGrid {
   static LikelihoodGrid Build(const std::vector<Eigen::Vector2f>& world_points_m,
                               const Eigen::Vector2d& min_m, const Eigen::Vector2d& max_m,
                               double resolution_m, double smear_sigma_m);
+
+  /// Adds the smear of more points (each cell keeps the larger value, as Build does for all
+  /// points at once; each call thins its own points to one per cell). Returns the cells that
+  /// may have changed.
+  CellBox Add(const std::vector<Eigen::Vector2f>& world_points_m, double smear_sigma_m);
 
   int width() const { return width_; }
   int height() const { return height_; }
@@ -57,6 +68,9 @@ class CoarseGrid {
   CoarseGrid() = default;
   /// factor >= 1; cells outside the fine grid count as 0.
   static CoarseGrid Build(const LikelihoodGrid& fine, int factor);
+  /// Recomputes the cells that depend on the fine cells in changed (fine has the geometry this
+  /// grid was built with).
+  void Update(const LikelihoodGrid& fine, const CellBox& changed);
 
   int factor() const { return factor_; }
   /// Size of each phase's sub-grid: ceil(fine size / factor).

@@ -94,8 +94,21 @@ class CorrelativeScanMatcher {
 
   /// Grids of map_points_m (world frame, metres) over the part of [min_m, max_m] (metres) that
   /// the points can influence, at this matcher's resolution and smear.
+  /// margin_m (metres) grows the grids past the points (still within the box), room for
+  /// ExtendMap.
   CorrelationMap BuildMap(const std::vector<Eigen::Vector2f>& map_points_m,
-                          const Eigen::Vector2d& min_m, const Eigen::Vector2d& max_m) const;
+                          const Eigen::Vector2d& min_m, const Eigen::Vector2d& max_m,
+                          double margin_m = 0.0) const;
+
+  /// The map of map_points_m (world frame, metres) that a match of scan_points_m (robot frame,
+  /// metres) around guess in this matcher's window can reach.
+  CorrelationMap BuildMapFor(const std::vector<Eigen::Vector2f>& map_points_m,
+                             const std::vector<Eigen::Vector2f>& scan_points_m,
+                             const Pose2& guess) const;
+
+  /// Adds map points (world frame, metres) to a map this matcher built. Returns false and leaves
+  /// the map as it was when a point's smear would reach past the grids: build it again then.
+  bool ExtendMap(CorrelationMap* map, const std::vector<Eigen::Vector2f>& map_points_m) const;
 
   /// Matches scan_points_m (robot frame, metres) on a prebuilt map around guess; see below.
   MatchResult Match(const CorrelationMap& map, const std::vector<Eigen::Vector2f>& scan_points_m,
@@ -112,6 +125,8 @@ class CorrelativeScanMatcher {
 
  private:
   double Penalty(double dx_m, double dy_m, double dyaw_rad) const;
+  /// How far past the points the grids reach (the smear and the coarse level's border), metres.
+  double SmearReach() const;
 
   CorrelativeScanMatcherOptions options_;
 };

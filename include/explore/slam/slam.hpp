@@ -40,6 +40,12 @@ struct SlamOptions {
   /// The running buffer: the latest keyframes up to this much travel and this many keyframes.
   double scan_buffer_distance_m = 10.0;
   int scan_buffer_size = 70;
+  /// The running buffer's grid is extended by each new keyframe and built again from the buffer
+  /// only when it holds this many keyframes more than the buffer, when an optimisation moved
+  /// the keyframes, or when a keyframe's points fall past its margin (0: built every keyframe).
+  int scan_buffer_slack_keyframes = 10;
+  /// The grid reaches this far past the buffer's points, room for the keyframes to come, metres.
+  double scan_buffer_margin_m = 2.0;
   /// Matches every non-keyframe scan against the running buffer (a laser odometry between
   /// keyframes) so that CurrentPose() and the poses of those scans do not carry odometry drift.
   bool track_scans = true;
@@ -119,7 +125,8 @@ struct SlamStats {
   double near_chain_s = 0.0;  ///< matching near chains
   double loop_s = 0.0;        ///< loop proposals and their checks
   double optimize_s = 0.0;    ///< pose graph optimisations
-  double local_map_s = 0.0;   ///< rebuilding the running buffer's grid
+  double local_map_s = 0.0;   ///< building and extending the running buffer's grid
+  int local_map_builds = 0;   ///< the grid built from the running buffer (not extended)
 };
 
 /// The SLAM core. Not thread-safe; deterministic for the same input.
@@ -156,7 +163,8 @@ class Slam {
 
  private:
   void AddSequentialEdge(int id, const Pose2& guess);
-  void RebuildLocalMap(int id);
+  /// The running buffer's grid after keyframe id: extended by id, or built again.
+  void UpdateLocalMap(int id);
   void FinishScan(const Pose2& pose, const Pose2& odom_pose);
   void LinkNearChains(int id);
   bool CloseLoops(int id);
@@ -177,6 +185,9 @@ class Slam {
   CorrelativeScanMatcher loop_matcher_;
   CorrelativeScanMatcher tracking_matcher_;
   CorrelationMap local_map_;  // the running buffer after the latest keyframe
+  int local_map_newest_ = -1;  // the newest keyframe in local_map_
+  int local_map_size_ = 0;     // keyframes in local_map_
+  bool local_map_stale_ = false;  // an optimisation moved keyframes since it was built
   PoseGraph graph_;
   std::vector<Keyframe> keyframes_;
   Pose2 map_to_odom_;

@@ -481,6 +481,12 @@ def main(argv: list[str] | None = None) -> int:
             "relations_frame": args.relations_frame,
             "sensor_pose": list(log.sensor_pose),
             "optimizations": stats.optimizations,
+            "local_map_builds": stats.local_map_builds,
+            # Wall time by SLAM stage (profiling; the SLAM's own timers).
+            "stage_s": {
+                k: getattr(stats, f"{k}_s")
+                for k in ("tracking", "sequential", "near_chain", "loop", "optimize", "local_map")
+            },
         }
     )
     if relations is not None:

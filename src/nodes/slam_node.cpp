@@ -55,6 +55,8 @@ void ReadMatcher(ParamReader& r, const std::string& p, slam::CorrelativeScanMatc
   EXPLORE_READ(r, p, m, refine_translation_weight);
   EXPLORE_READ(r, p, m, refine_rotation_weight);
   EXPLORE_READ(r, p, m, refine_max_iterations);
+  EXPLORE_READ(r, p, m, refine_step_tolerance);
+  EXPLORE_READ(r, p, m, refine_point_spacing_m);
 }
 
 slam::SlamOptions ReadSlamOptions(ParamReader& r) {
@@ -80,9 +82,12 @@ slam::SlamOptions ReadSlamOptions(ParamReader& r) {
   EXPLORE_READ(r, "", o, min_scan_points);
   EXPLORE_READ(r, "", o, scan_buffer_distance_m);
   EXPLORE_READ(r, "", o, scan_buffer_size);
+  EXPLORE_READ(r, "", o, scan_buffer_slack_keyframes);
+  EXPLORE_READ(r, "", o, scan_buffer_margin_m);
   EXPLORE_READ(r, "", o, track_scans);
   EXPLORE_READ(r, "", o, min_tracking_response);
   EXPLORE_READ(r, "", o, min_sequential_response);
+  EXPLORE_READ(r, "", o, sequential_narrow_first);
   EXPLORE_READ(r, "", o, odometry_translation_stddev_m);
   EXPLORE_READ(r, "", o, odometry_rotation_stddev_rad);
   EXPLORE_READ(r, "", o, link_near_chains);

@@ -43,7 +43,9 @@ CorrelativeScanMatcherOptions DefaultTrackingMatcherOptions() {
   CorrelativeScanMatcherOptions o;
   o.search_window_m = 0.1;
   o.search_angle_rad = 0.0873;
-  o.num_coarse_candidates = 3;
+  // As many as the sequential matcher: with 3, keyframes matched narrow-first drifted along
+  // the flat optima of long corridors.
+  o.num_coarse_candidates = 6;
   return o;
 }
 

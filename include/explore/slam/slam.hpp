@@ -17,7 +17,7 @@ namespace explore::slam {
 
 /// Defaults of the wide, coarse matcher that proposes loop closures.
 CorrelativeScanMatcherOptions DefaultLoopMatcherOptions();
-/// Defaults of the narrow matcher that tracks the scans between keyframes.
+/// Defaults of the narrow matcher (scans between keyframes, first match of keyframes and near chains).
 CorrelativeScanMatcherOptions DefaultTrackingMatcherOptions();
 
 struct SlamOptions {
@@ -27,8 +27,10 @@ struct SlamOptions {
   CorrelativeScanMatcherOptions sequential_matcher;
   /// Proposes loop closures in a wide window.
   CorrelativeScanMatcherOptions loop_matcher = DefaultLoopMatcherOptions();
-  /// Tracks non-keyframe scans on the running buffer's grid; its grid fields (resolution_m,
-  /// coarse_factor, smear_sigma_m) are unused, the grid is the sequential matcher's.
+  /// The narrow window: tracks non-keyframe scans on the running buffer's grid, and makes the
+  /// first match of keyframes (sequential_narrow_first) and near chains. Its grid fields
+  /// (resolution_m, coarse_factor, smear_sigma_m) are unused: the grids are the sequential
+  /// matcher's.
   CorrelativeScanMatcherOptions tracking_matcher = DefaultTrackingMatcherOptions();
   PoseGraphOptions pose_graph;
   OccupancyMapperOptions mapper;

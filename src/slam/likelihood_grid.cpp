@@ -119,9 +119,11 @@ void CoarseGrid::Update(const LikelihoodGrid& fine, const CellBox& changed) {
       const uint8_t* src = rows.data() + static_cast<size_t>(k - ry0) * n;
       for (int i = 0; i < n; ++i) row[i] = std::max(row[i], src[i]);
     }
-    for (int x = x0; x < x1; ++x) {
-      cells_[static_cast<size_t>((y % f) * f + x % f) * sub_size +
-             static_cast<size_t>(y / f) * sub_width_ + x / f] = row[x - x0];
+    for (int px = 0; px < f; ++px) {
+      uint8_t* dst = cells_.data() + static_cast<size_t>((y % f) * f + px) * sub_size +
+                     static_cast<size_t>(y / f) * sub_width_;
+      const int first = x0 + ((px - x0 % f) % f + f) % f;  // the first x >= x0 of phase px
+      for (int x = first, bx = first / f; x < x1; x += f, ++bx) dst[bx] = row[x - x0];
     }
   }
 }

@@ -268,15 +268,18 @@ bool CorrelativeScanMatcher::ExtendMap(CorrelationMap* map,
   return true;
 }
 
+double CorrelativeScanMatcher::MatchReach(double scan_range_m) const {
+  return scan_range_m + options_.search_window_m + 3.0 * options_.smear_sigma_m +
+         2.0 * options_.resolution_m * std::max(1, options_.coarse_factor);
+}
+
 CorrelationMap CorrelativeScanMatcher::BuildMapFor(
     const std::vector<Eigen::Vector2f>& map_points_m,
     const std::vector<Eigen::Vector2f>& scan_points_m, const Pose2& guess) const {
   // The grid covers where the scan can land.
-  double reach = 0.0;
-  for (const Eigen::Vector2f& p : scan_points_m) reach = std::max(reach, double(p.norm()));
-  const Eigen::Vector2d half_box = Eigen::Vector2d::Constant(
-      reach + options_.search_window_m + 3.0 * options_.smear_sigma_m +
-      2.0 * options_.resolution_m * std::max(1, options_.coarse_factor));
+  double range = 0.0;
+  for (const Eigen::Vector2f& p : scan_points_m) range = std::max(range, double(p.norm()));
+  const Eigen::Vector2d half_box = Eigen::Vector2d::Constant(MatchReach(range));
   const Eigen::Vector2d g(guess.x, guess.y);
   return BuildMap(map_points_m, g - half_box, g + half_box);
 }

@@ -172,9 +172,7 @@ void Slam::UpdateLocalMap(int id) {
     return;
   }
   const Pose2& p = graph_.pose(id);
-  const CorrelativeScanMatcherOptions& o = options_.sequential_matcher;
-  const double reach = options_.scan.max_range_m + o.search_window_m + 3.0 * o.smear_sigma_m +
-                       2.0 * o.resolution_m * std::max(1, o.coarse_factor);
+  const double reach = sequential_matcher_.MatchReach(options_.scan.max_range_m);
   const Eigen::Vector2d c(p.x, p.y);
   local_map_ = sequential_matcher_.BuildMap(WorldPoints(buffer),
                                             c - Eigen::Vector2d::Constant(reach),
@@ -227,16 +225,13 @@ void Slam::AddMatchEdge(int from, int to, const Pose2& to_pose, const Eigen::Mat
 void Slam::AddSequentialEdge(int id, const Pose2& guess) {
   // The cached grid of the running buffer as it was after the previous keyframe.
   const std::vector<Eigen::Vector2f>& points = keyframes_[id].scan.points_m;
-  MatchResult m;
-  bool settled = false;
-  if (options_.sequential_narrow_first) {
-    m = tracking_matcher_.Match(local_map_, points, guess, true);
-    settled = m.response >= options_.min_tracking_response && !m.at_window_edge;
-  }
-  if (!settled) {
-    ++stats_.wide_sequential_matches;
-    m = sequential_matcher_.Match(local_map_, points, guess, true);
-  }
+  bool wide = true;
+  const MatchResult m =
+      options_.sequential_narrow_first
+          ? MatchNarrowFirst(local_map_, points, guess, true, options_.min_tracking_response,
+                             &wide)
+          : sequential_matcher_.Match(local_map_, points, guess, true);
+  if (wide) ++stats_.wide_sequential_matches;
   stats_.last_response = m.response;
   const int prev = id - 1;
   if (m.response >= options_.min_sequential_response) {
@@ -249,6 +244,16 @@ void Slam::AddSequentialEdge(int id, const Pose2& guess) {
   cov(0, 0) = cov(1, 1) = std::pow(options_.odometry_translation_stddev_m, 2);
   cov(2, 2) = std::pow(options_.odometry_rotation_stddev_rad, 2);
   graph_.AddEdge(prev, id, Between(graph_.pose(prev), guess), cov, EdgeType::kSequential);
+}
+
+MatchResult Slam::MatchNarrowFirst(const CorrelationMap& map,
+                                   const std::vector<Eigen::Vector2f>& points,
+                                   const Pose2& guess, bool penalize, double min_response,
+                                   bool* wide) const {
+  const MatchResult narrow = tracking_matcher_.Match(map, points, guess, penalize);
+  const bool settled = narrow.response >= min_response && !narrow.at_window_edge;
+  if (wide != nullptr) *wide = !settled;
+  return settled ? narrow : sequential_matcher_.Match(map, points, guess, penalize);
 }
 
 std::vector<char> Slam::NearLinkedNodes(int id, double max_distance_m) const {
@@ -298,8 +303,7 @@ void Slam::LinkNearChains(int id) {
     // the wide one only when the narrow optimum lies at its edge.
     const std::vector<Eigen::Vector2f>& points = keyframes_[id].scan.points_m;
     const CorrelationMap map = sequential_matcher_.BuildMapFor(WorldPoints(chain), points, pose);
-    MatchResult m = tracking_matcher_.Match(map, points, pose, false);
-    if (m.at_window_edge) m = sequential_matcher_.Match(map, points, pose, false);
+    const MatchResult m = MatchNarrowFirst(map, points, pose, false, 0.0, nullptr);
     if (m.response < options_.link_min_response) continue;
     AddMatchEdge(ClosestNode(chain, m.pose), id, m.pose, m.covariance, EdgeType::kNearChain);
     ++stats_.near_chain_links;

@@ -100,6 +100,10 @@ class CorrelativeScanMatcher {
                           const Eigen::Vector2d& min_m, const Eigen::Vector2d& max_m,
                           double margin_m = 0.0) const;
 
+  /// How far from the guess a match of a scan reaching scan_range_m from the robot can touch the
+  /// map (the window, the smear and the coarse level's border), metres.
+  double MatchReach(double scan_range_m) const;
+
   /// The map of map_points_m (world frame, metres) that a match of scan_points_m (robot frame,
   /// metres) around guess in this matcher's window can reach.
   CorrelationMap BuildMapFor(const std::vector<Eigen::Vector2f>& map_points_m,

@@ -165,6 +165,12 @@ class Slam {
 
  private:
   void AddSequentialEdge(int id, const Pose2& guess);
+  /// points (robot frame) on map around guess in the tracking matcher's narrow window, then in
+  /// the sequential matcher's wide one when the narrow match is below min_response or its
+  /// optimum lies at the window's edge; *wide (optional) tells whether the wide one ran.
+  MatchResult MatchNarrowFirst(const CorrelationMap& map,
+                               const std::vector<Eigen::Vector2f>& points, const Pose2& guess,
+                               bool penalize, double min_response, bool* wide) const;
   /// The running buffer's grid after keyframe id: extended by id, or built again.
   void UpdateLocalMap(int id);
   void FinishScan(const Pose2& pose, const Pose2& odom_pose);

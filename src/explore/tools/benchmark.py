@@ -9,7 +9,8 @@ Each benchmark prints human-readable lines and adds one entry to the JSON docume
          (ros_rtf), 720-beam lidar at 8 Hz, the robot driving.
   astar: our exact A* (sqrt 2 diagonals, no corner cutting) against pyastar2d (diagonal step 1,
          corner cutting) corner to corner on a 1000 x 1000 grid with 20% random obstacles and a
-         400 x 400 maze; cost checked against a Dijkstra reference with our step rules.
+         400 x 400 maze; cost checked against a Dijkstra reference with our step rules, which
+         also counts the cells any A* with the octile heuristic must expand (must_expand).
   teb:   milliseconds per TEB control cycle (3 m horizon) while driving among obstacles.
   ompl:  OMPL's InformedRRT* against A* + smoothing on the same costmap: time and length.
   slam:  SLAM core scans per second on simulator scans and on the Intel lab log.
@@ -320,9 +321,9 @@ def maze_grid(n: int, seed: int) -> np.ndarray:
     return wall
 
 
-def dijkstra_cost(obstacles: np.ndarray, start: tuple[int, int], goal: tuple[int, int]) -> float:
-    """Exact shortest 8-connected cost (sqrt 2 diagonals, no corner cutting) by scipy's Dijkstra;
-    start and goal as (row, col)."""
+def dijkstra_costs(obstacles: np.ndarray, start: tuple[int, int]) -> np.ndarray:
+    """Exact shortest 8-connected cost from start (row, col) to every cell (sqrt 2 diagonals, no
+    corner cutting), by scipy's Dijkstra; inf where unreachable. Shape of obstacles."""
     import scipy.sparse as sp
     from scipy.sparse.csgraph import dijkstra
 
@@ -341,7 +342,16 @@ def dijkstra_cost(obstacles: np.ndarray, start: tuple[int, int], goal: tuple[int
     graph = sp.csr_matrix(
         (np.concatenate(weights), (np.concatenate(rows), np.concatenate(cols))), shape=(h * w,) * 2
     )
-    return float(dijkstra(graph, indices=idx[start], min_only=True)[idx[goal]])
+    return dijkstra(graph, indices=idx[start]).reshape(h, w)
+
+
+def must_expand(costs: np.ndarray, goal: tuple[int, int]) -> int:
+    """Cells with g*(n) + octile(n, goal) < C*: every A* with the octile heuristic expands all of
+    them before it can prove a path optimal (Dechter and Pearl 1985), whatever its queue."""
+    rows, cols = np.indices(costs.shape)
+    dr, dc = np.abs(rows - goal[0]), np.abs(cols - goal[1])
+    octile = np.maximum(dr, dc) + (math.sqrt(2.0) - 1.0) * np.minimum(dr, dc)
+    return int(np.count_nonzero(costs + octile < costs[goal] - 1e-9))
 
 
 def bench_astar(quick: bool) -> Result:
@@ -369,7 +379,8 @@ def bench_astar(quick: bool) -> Result:
         weights = np.where(obstacles, np.inf, 1.0).astype(np.float32)
         theirs = partial(pyastar2d.astar_path, weights, start, goal, allow_diagonal=True)
         t_ref = _best_of(theirs, repeats)
-        reference = dijkstra_cost(obstacles, start, goal)
+        costs = dijkstra_costs(obstacles, start)
+        reference = float(costs[goal])
         plan = ours()
         res[name] = {
             "ms": t_ours * 1e3,
@@ -378,11 +389,13 @@ def bench_astar(quick: bool) -> Result:
             "cost": round(plan.cost, 4),
             "reference_cost": round(reference, 4),
             "expansions": plan.expansions,
+            "must_expand": must_expand(costs, goal),
         }
         print(
             f"astar {name}: {t_ours * 1e3:.2f} ms, pyastar2d {t_ref * 1e3:.2f} ms: speedup"
             f" {t_ref / t_ours:.2f}x; cost {plan.cost:.4f} vs reference {reference:.4f}"
-            f" ({plan.expansions} expansions)"
+            f" ({plan.expansions} expansions; any A* with the octile heuristic expands at least"
+            f" {res[name]['must_expand']})"
         )
     return res
 

@@ -7,10 +7,7 @@
 #include <cmath>
 
 #include "explore/nav/teb/terms/acceleration_term.hpp"
-#include "explore/nav/teb/terms/kinematics_term.hpp"
-#include "explore/nav/teb/terms/path_term.hpp"
-#include "explore/nav/teb/terms/time_term.hpp"
-#include "explore/nav/teb/terms/velocity_term.hpp"
+#include "explore/nav/teb/terms/grouped_terms.hpp"
 
 namespace explore::nav::teb {
 namespace {
@@ -162,20 +159,26 @@ void TebPlanner::Optimize(const Twist2& velocity, const std::vector<Eigen::Vecto
   for (size_t i = 0; i < n; ++i) problem.AddParameterBlock(Params(band_.poses[i]), 3);
   problem.SetParameterBlockConstant(Params(band_.poses.front()));
   problem.SetParameterBlockConstant(Params(band_.poses.back()));
+  const bool two_circles = o.footprint_circle_offset_m != 0.0;
+  // One circle at each footprint offset (a single circle at the centre when the offset is 0).
+  const auto circle = [&](double offset_m) {
+    return ObstacleTerm(&field, offset_m, o.footprint_circle_radius_m, o.min_obstacle_dist_m,
+                        o.inflation_dist_m, o.weight_obstacle, o.weight_inflation, 0.0);
+  };
+  const ObstacleTerm front = circle(o.footprint_circle_offset_m);
+  const ObstacleTerm back = circle(-o.footprint_circle_offset_m);
+  const TimeTerm time(o.weight_time);
+  const VelocityTerm velocity_limits(o);
+  const KinematicsTerm kinematics(o.weight_kinematics_nh, o.weight_kinematics_forward);
   for (size_t i = 0; i + 1 < n; ++i) {
     problem.AddParameterBlock(&band_.dts[i], 1);
     problem.SetParameterLowerBound(&band_.dts[i], 0, 0.01);
-    problem.AddResidualBlock(new ceres::AutoDiffCostFunction<TimeTerm, 1, 1>(new TimeTerm(o.weight_time)),
-                             nullptr, &band_.dts[i]);
+    // Every step but the first, out of the robot's own pose, has the midpoint clearance.
     problem.AddResidualBlock(
-        new ceres::AutoDiffCostFunction<VelocityTerm, 4, 3, 3, 1>(new VelocityTerm(o)), nullptr,
-        Params(band_.poses[i]), Params(band_.poses[i + 1]), &band_.dts[i]);
-    if (!o.holonomic) {
-      problem.AddResidualBlock(new ceres::AutoDiffCostFunction<KinematicsTerm, 2, 3, 3>(
-                                   new KinematicsTerm(o.weight_kinematics_nh,
-                                                      o.weight_kinematics_forward)),
-                               nullptr, Params(band_.poses[i]), Params(band_.poses[i + 1]));
-    }
+        new ceres::AutoDiffCostFunction<StepTerms, StepTerms::kResiduals, 3, 3, 1>(
+            new StepTerms(time, velocity_limits, front, back, kinematics, /*midpoint=*/i > 0,
+                          two_circles, !o.holonomic)),
+        nullptr, Params(band_.poses[i]), Params(band_.poses[i + 1]), &band_.dts[i]);
   }
   // Each pose follows the path near its own share of the progress: pose i, at fraction f of
   // the band's length, looks for its nearest segment only within +-progress_window_m of
@@ -200,26 +203,9 @@ void TebPlanner::Optimize(const Twist2& velocity, const std::vector<Eigen::Vecto
     }
     const Eigen::Vector2d a = guide[s], b = guide.size() > 1 ? guide[s + 1] : guide[s];
     problem.AddResidualBlock(
-        new ceres::AutoDiffCostFunction<PathTerm, 2, 3>(new PathTerm(o.weight_path, a, b)), nullptr,
-        Params(band_.poses[i]));
-    for (double off : {o.footprint_circle_offset_m, -o.footprint_circle_offset_m}) {
-      problem.AddResidualBlock(
-          new ceres::AutoDiffCostFunction<ObstacleTerm, 2, 3>(new ObstacleTerm(
-              &field, off, o.footprint_circle_radius_m, o.min_obstacle_dist_m, o.inflation_dist_m,
-              o.weight_obstacle, o.weight_inflation, 0.0)),
-          nullptr, Params(band_.poses[i]));
-      if (o.footprint_circle_offset_m == 0.0) break;
-    }
-    for (double off : {o.footprint_circle_offset_m, -o.footprint_circle_offset_m}) {
-      // Between this pose and the next (the step into the fixed goal counts as well).
-      const ObstacleTerm at(&field, off, o.footprint_circle_radius_m, o.min_obstacle_dist_m,
-                            o.inflation_dist_m, o.weight_obstacle, o.weight_inflation, 0.0);
-      problem.AddResidualBlock(
-          new ceres::AutoDiffCostFunction<ObstacleMidpointTerm, 2, 3, 3>(
-              new ObstacleMidpointTerm(at)),
-          nullptr, Params(band_.poses[i]), Params(band_.poses[i + 1]));
-      if (o.footprint_circle_offset_m == 0.0) break;
-    }
+        new ceres::AutoDiffCostFunction<PoseTerms, PoseTerms::kResiduals, 3>(
+            new PoseTerms(PathTerm(o.weight_path, a, b), front, back, two_circles)),
+        nullptr, Params(band_.poses[i]));
     problem.AddResidualBlock(
         new ceres::AutoDiffCostFunction<AccelerationTerm, 3, 3, 3, 3, 1, 1>(new AccelerationTerm(o)),
         nullptr, Params(band_.poses[i - 1]), Params(band_.poses[i]), Params(band_.poses[i + 1]),

@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "explore/nav/teb/terms/acceleration_term.hpp"
+#include "explore/nav/teb/terms/grouped_terms.hpp"
 #include "explore/nav/teb/terms/kinematics_term.hpp"
 #include "explore/nav/teb/terms/obstacle_term.hpp"
 #include "explore/nav/teb/terms/path_term.hpp"
@@ -13,6 +14,18 @@
 
 namespace explore::nav::teb {
 namespace {
+
+// Distance field of a wall along x = 0: d = x at the cell centres, 40 x 10 cells of 0.05 m.
+struct WallAtXZero {
+  static std::vector<float> Distances() {
+    std::vector<float> d(40 * 10);
+    for (int y = 0; y < 10; ++y)
+      for (int x = 0; x < 40; ++x) d[y * 40 + x] = static_cast<float>((x + 0.5) * 0.05);
+    return d;
+  }
+  std::vector<float> data = Distances();
+  DistanceField field{data.data(), 40, 10, 0.05, 0.0, 0.0};
+};
 
 TEST(TebTerms, Time) {
   const TimeTerm term(4.0);
@@ -83,12 +96,8 @@ TEST(TebTerms, Acceleration) {
 }
 
 TEST(TebTerms, ObstacleClearanceOfAFootprintCircle) {
-  // Distance field of a wall along x = 0: d = x at the cell centres, 0.05 m cells.
-  const int w = 40, h = 10;
-  std::vector<float> data(w * h);
-  for (int y = 0; y < h; ++y)
-    for (int x = 0; x < w; ++x) data[y * w + x] = static_cast<float>((x + 0.5) * 0.05);
-  const DistanceField field(data.data(), w, h, 0.05, 0.0, 0.0);
+  const WallAtXZero wall;
+  const DistanceField& field = wall.field;
   // offset 0, radius 0.09, min dist 0.2, inflation 0.5, weights 100 and 0.5, eps 0.05
   const ObstacleTerm term(&field, 0.0, 0.09, 0.2, 0.5, 100.0, 0.5, 0.05);
   const double pose[3] = {0.25, 0.2, 0.0};
@@ -105,11 +114,8 @@ TEST(TebTerms, ObstacleClearanceOfAFootprintCircle) {
 }
 
 TEST(TebTerms, ObstacleAtTheStepMidpoint) {
-  const int w = 40, h = 10;
-  std::vector<float> data(w * h);
-  for (int y = 0; y < h; ++y)
-    for (int x = 0; x < w; ++x) data[y * w + x] = static_cast<float>((x + 0.5) * 0.05);
-  const DistanceField field(data.data(), w, h, 0.05, 0.0, 0.0);
+  const WallAtXZero wall;
+  const DistanceField& field = wall.field;
   const ObstacleMidpointTerm term(ObstacleTerm(&field, 0.0, 0.09, 0.2, 0.5, 100.0, 0.5, 0.05));
   // Poses at x = 0.2 and 0.3: the midpoint x = 0.25 has clearance 0.135 m (see above).
   const double a[3] = {0.2, 0.2, 0.0}, b[3] = {0.3, 0.2, 0.0};
@@ -117,6 +123,47 @@ TEST(TebTerms, ObstacleAtTheStepMidpoint) {
   term(a, b, r);
   EXPECT_NEAR(r[0], 10.0 * (0.25 - 0.135), 1e-5);
   EXPECT_NEAR(r[1], std::sqrt(0.5) * (0.7 - 0.135), 1e-5);
+}
+
+// The groups stack their terms' residuals unchanged, with zeros for the terms left out.
+TEST(TebTerms, GroupsStackTheirTermsResiduals) {
+  const WallAtXZero wall;
+  const DistanceField& field = wall.field;
+  const ObstacleTerm front(&field, 0.05, 0.09, 0.2, 0.5, 100.0, 0.5, 0.0);
+  const ObstacleTerm back(&field, -0.05, 0.09, 0.2, 0.5, 100.0, 0.5, 0.0);
+  const PathTerm path(2.0, {0.0, 0.0}, {2.0, 0.0});
+  const double pose[3] = {0.3, 0.2, 0.4};
+  double alone[6];
+  path(pose, alone);
+  front(pose, alone + 2);
+  back(pose, alone + 4);
+  double grouped[PoseTerms::kResiduals];
+  PoseTerms(path, front, back, /*two_circles=*/true)(pose, grouped);
+  for (int k = 0; k < 6; ++k) EXPECT_EQ(grouped[k], alone[k]) << k;
+  PoseTerms(path, front, back, /*two_circles=*/false)(pose, grouped);
+  EXPECT_EQ(grouped[2], alone[2]);
+  EXPECT_EQ(grouped[4], 0.0);
+  EXPECT_EQ(grouped[5], 0.0);
+
+  TebOptions o;
+  const TimeTerm time(o.weight_time);
+  const VelocityTerm velocity(o);
+  const KinematicsTerm kinematics(4.0, 9.0);
+  const double a[3] = {0.2, 0.2, 0.0}, b[3] = {0.45, 0.3, 0.5}, dt = 0.2;
+  double step[11];
+  time(&dt, step);
+  velocity(a, b, &dt, step + 1);
+  ObstacleMidpointTerm{front}(a, b, step + 5);
+  ObstacleMidpointTerm{back}(a, b, step + 7);
+  kinematics(a, b, step + 9);
+  double all[StepTerms::kResiduals];
+  StepTerms(time, velocity, front, back, kinematics, true, true, true)(a, b, &dt, all);
+  for (int k = 0; k < 11; ++k) EXPECT_EQ(all[k], step[k]) << k;
+  // The first step (no midpoint), one circle, a holonomic robot: time and velocity only.
+  StepTerms(time, velocity, front, back, kinematics, false, false, false)(a, b, &dt, all);
+  for (int k = 0; k < 5; ++k) EXPECT_EQ(all[k], step[k]) << k;
+  for (int k = 5; k < 11; ++k) EXPECT_EQ(all[k], 0.0) << k;
+  EXPECT_GT(step[5] * step[5] + step[9] * step[9], 0.0);  // the left-out terms were not zero
 }
 
 TEST(TebTerms, DifferentialDriveKinematics) {

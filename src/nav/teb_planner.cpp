@@ -159,7 +159,6 @@ void TebPlanner::Optimize(const Twist2& velocity, const std::vector<Eigen::Vecto
   for (size_t i = 0; i < n; ++i) problem.AddParameterBlock(Params(band_.poses[i]), 3);
   problem.SetParameterBlockConstant(Params(band_.poses.front()));
   problem.SetParameterBlockConstant(Params(band_.poses.back()));
-  const bool two_circles = o.footprint_circle_offset_m != 0.0;
   // One circle at each footprint offset (a single circle at the centre when the offset is 0).
   const auto circle = [&](double offset_m) {
     return ObstacleTerm(&field, offset_m, o.footprint_circle_radius_m, o.min_obstacle_dist_m,
@@ -177,7 +176,7 @@ void TebPlanner::Optimize(const Twist2& velocity, const std::vector<Eigen::Vecto
     problem.AddResidualBlock(
         new ceres::AutoDiffCostFunction<StepTerms, StepTerms::kResiduals, 3, 3, 1>(
             new StepTerms(time, velocity_limits, front, back, kinematics, /*midpoint=*/i > 0,
-                          two_circles, !o.holonomic)),
+                          /*nonholonomic=*/!o.holonomic)),
         nullptr, Params(band_.poses[i]), Params(band_.poses[i + 1]), &band_.dts[i]);
   }
   // Each pose follows the path near its own share of the progress: pose i, at fraction f of
@@ -204,7 +203,7 @@ void TebPlanner::Optimize(const Twist2& velocity, const std::vector<Eigen::Vecto
     const Eigen::Vector2d a = guide[s], b = guide.size() > 1 ? guide[s + 1] : guide[s];
     problem.AddResidualBlock(
         new ceres::AutoDiffCostFunction<PoseTerms, PoseTerms::kResiduals, 3>(
-            new PoseTerms(PathTerm(o.weight_path, a, b), front, back, two_circles)),
+            new PoseTerms(PathTerm(o.weight_path, a, b), front, back)),
         nullptr, Params(band_.poses[i]));
     problem.AddResidualBlock(
         new ceres::AutoDiffCostFunction<AccelerationTerm, 3, 3, 3, 3, 1, 1>(new AccelerationTerm(o)),
@@ -234,8 +233,7 @@ void TebPlanner::Optimize(const Twist2& velocity, const std::vector<Eigen::Vecto
   // default cubic interpolation evaluates the Jacobian at every trial point (31 Jacobian
   // evaluations per 8 iterations); bisection needs costs only (7 Jacobian and about 60 cost
   // evaluations per solve, 0.96 against 1.24 ms), and the benchmark's 20 goals took 25% fewer
-  // cycles.
-  // Quadratic interpolation reached 16 of 20.
+  // cycles. Quadratic interpolation reached 16 of 20.
   options.line_search_interpolation_type = ceres::BISECTION;
   options.num_threads = 1;
   options.logging_type = ceres::SILENT;

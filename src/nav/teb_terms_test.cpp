@@ -138,10 +138,12 @@ TEST(TebTerms, GroupsStackTheirTermsResiduals) {
   front(pose, alone + 2);
   back(pose, alone + 4);
   double grouped[PoseTerms::kResiduals];
-  PoseTerms(path, front, back, /*two_circles=*/true)(pose, grouped);
+  PoseTerms(path, front, back)(pose, grouped);
   for (int k = 0; k < 6; ++k) EXPECT_EQ(grouped[k], alone[k]) << k;
-  PoseTerms(path, front, back, /*two_circles=*/false)(pose, grouped);
+  // Front and back at the same offset are one circle, counted once.
+  PoseTerms(path, front, front)(pose, grouped);
   EXPECT_EQ(grouped[2], alone[2]);
+  EXPECT_EQ(grouped[3], alone[3]);
   EXPECT_EQ(grouped[4], 0.0);
   EXPECT_EQ(grouped[5], 0.0);
 
@@ -157,10 +159,10 @@ TEST(TebTerms, GroupsStackTheirTermsResiduals) {
   ObstacleMidpointTerm{back}(a, b, step + 7);
   kinematics(a, b, step + 9);
   double all[StepTerms::kResiduals];
-  StepTerms(time, velocity, front, back, kinematics, true, true, true)(a, b, &dt, all);
+  StepTerms(time, velocity, front, back, kinematics, true, true)(a, b, &dt, all);
   for (int k = 0; k < 11; ++k) EXPECT_EQ(all[k], step[k]) << k;
   // The first step (no midpoint), one circle, a holonomic robot: time and velocity only.
-  StepTerms(time, velocity, front, back, kinematics, false, false, false)(a, b, &dt, all);
+  StepTerms(time, velocity, front, front, kinematics, false, false)(a, b, &dt, all);
   for (int k = 0; k < 5; ++k) EXPECT_EQ(all[k], step[k]) << k;
   for (int k = 5; k < 11; ++k) EXPECT_EQ(all[k], 0.0) << k;
   EXPECT_GT(step[5] * step[5] + step[9] * step[9], 0.0);  // the left-out terms were not zero

@@ -15,12 +15,12 @@
 namespace explore::nav::teb {
 
 /// An interior pose's terms: path following (2 residuals), then the clearance of each footprint
-/// circle (2 each, up to 2 circles). Parameters: the pose (x, y, yaw).
+/// circle (2 each, up to 2 circles: front and back at the same offset are one circle).
+/// Parameters: the pose (x, y, yaw).
 struct PoseTerms {
   static constexpr int kResiduals = 6;
-  PoseTerms(const PathTerm& path, const ObstacleTerm& front, const ObstacleTerm& back,
-            bool two_circles)
-      : path(path), front(front), back(back), two_circles(two_circles) {}
+  PoseTerms(const PathTerm& path, const ObstacleTerm& front, const ObstacleTerm& back)
+      : path(path), front(front), back(back), two_circles(back.offset_m != front.offset_m) {}
   template <typename T>
   bool operator()(const T* pose, T* r) const {
     path(pose, r);
@@ -38,20 +38,20 @@ struct PoseTerms {
 };
 
 /// A step's terms from pose a to pose b over dt: time (1 residual), velocity (4), the clearance
-/// at the step's midpoint of each footprint circle (2 each, up to 2), and for a differential
-/// drive the kinematics (2). Parameters: a, b (x, y, yaw) and dt.
+/// at the step's midpoint of each footprint circle (2 each, up to 2, as in PoseTerms), and for a
+/// differential drive the kinematics (2). Parameters: a, b (x, y, yaw) and dt.
 struct StepTerms {
   static constexpr int kResiduals = 11;
   StepTerms(const TimeTerm& time, const VelocityTerm& velocity, const ObstacleTerm& front,
             const ObstacleTerm& back, const KinematicsTerm& kinematics, bool midpoint,
-            bool two_circles, bool nonholonomic)
+            bool nonholonomic)
       : time(time),
         velocity(velocity),
         front(front),
         back(back),
         kinematics(kinematics),
         midpoint(midpoint),
-        two_circles(two_circles),
+        two_circles(back.offset_m != front.offset_m),
         nonholonomic(nonholonomic) {}
   template <typename T>
   bool operator()(const T* a, const T* b, const T* dt, T* r) const {

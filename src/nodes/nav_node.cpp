@@ -7,13 +7,17 @@
 #include <nav_msgs/OccupancyGrid.h>
 #include <nav_msgs/Odometry.h>
 #include <nav_msgs/Path.h>
+#include <ros/callback_queue.h>
 #include <ros/ros.h>
 #include <sensor_msgs/LaserScan.h>
 #include <std_msgs/Header.h>
 #include <tf2_ros/buffer.h>
 #include <tf2_ros/transform_listener.h>
 
+#include <atomic>
 #include <cmath>
+#include <condition_variable>
+#include <deque>
 #include <iostream>
 #include <memory>
 #include <mutex>
@@ -127,7 +131,8 @@ class NavNode {
   NavNode()
       : pnh_("~"),
         tf_listener_(tf_buffer_),
-        server_(nh_, "move_base", false) {
+        server_(nh_, "move_base", false),
+        sensor_spinner_(1, &sensor_queue_) {
     const sim::FootprintOptions fp = ros_bridge::ReadRobotModel(nh_).footprint;
     ParamReader r(pnh_);
     navigator_ = std::make_unique<nav::Navigator>(ReadNavigatorOptions(r, fp));
@@ -146,16 +151,22 @@ class NavNode {
     costmap_pub_ = pnh_.advertise<nav_msgs::OccupancyGrid>("costmap", 1, true);
     ack_pub_ = pnh_.advertise<std_msgs::Header>("scan_ack", 10);
     map_sub_ = nh_.subscribe("map", 1, &NavNode::OnMap, this);
-    scan_sub_ = nh_.subscribe("scan", 5, &NavNode::OnScan, this);
-    odom_sub_ = nh_.subscribe("odom", 5, &NavNode::OnOdom, this);
-    bumper_sub_ = nh_.subscribe("bumper", 5, &NavNode::OnBumper, this);
+    const auto no_delay = ros::TransportHints().tcpNoDelay();
+    scan_sub_ = nh_.subscribe("scan", 5, &NavNode::OnScan, this, no_delay);
+    // Odometry and bumpers on their own queue and thread: a control cycle that waits for the
+    // odometry at its scan's stamp must not wait behind callbacks queued for the same mutex.
+    ros::NodeHandle sensor_nh;
+    sensor_nh.setCallbackQueue(&sensor_queue_);
+    odom_sub_ = sensor_nh.subscribe("odom", 50, &NavNode::OnOdom, this, no_delay);
+    bumper_sub_ = sensor_nh.subscribe("bumper", 20, &NavNode::OnBumper, this, no_delay);
+    sensor_spinner_.start();
     server_.registerGoalCallback([this] { OnGoal(); });
     server_.registerPreemptCallback([this] { OnPreempt(); });
     server_.start();
     if (!control_on_scan_) {
       timer_ = nh_.createTimer(ros::Duration(1.0 / controller_hz_), [this](const ros::TimerEvent&) {
         std::lock_guard<std::mutex> lock(mutex_);
-        ControlCycle();
+        ControlCycle(ros::Time());
       });
     }
     ROS_INFO("explore_nav: move_base ready (hull %.2f x %.2f m, %s control)", fp.hull_length_m(),
@@ -178,8 +189,7 @@ class NavNode {
     std::lock_guard<std::mutex> lock(mutex_);
     // The laser's pose when the scan was taken, not the latest one the listener has: /tf and
     // /scan arrive on separate connections, and a listener thread that falls behind (a busy
-    // machine) would place the scan where the robot was steps ago. Control takes the latest
-    // pose, as on a robot.
+    // machine) would place the scan where the robot was steps ago.
     const ros::Time stamp = msg->header.stamp;
     if (navigator_->options().use_scan_obstacles && navigator_->has_map()) {
       if (const auto laser = PoseAt(msg->header.frame_id, stamp)) {
@@ -187,20 +197,53 @@ class NavNode {
                             msg->range_min, msg->range_max);
       }
     }
-    if (control_on_scan_) ControlCycle();
+    if (control_on_scan_) ControlCycle(stamp);
     std_msgs::Header ack;
     ack.stamp = msg->header.stamp;
     ack_pub_.publish(ack);
   }
 
   void OnOdom(const nav_msgs::Odometry::ConstPtr& msg) {
-    std::lock_guard<std::mutex> lock(mutex_);
-    velocity_ = {msg->twist.twist.linear.x, msg->twist.twist.linear.y, msg->twist.twist.angular.z};
+    {
+      std::lock_guard<std::mutex> lock(odom_mutex_);
+      odom_.push_back({msg->header.stamp, Twist2{msg->twist.twist.linear.x,
+                                                 msg->twist.twist.linear.y,
+                                                 msg->twist.twist.angular.z}});
+      // A time jump back (a reset, a bag loop) starts the history afresh.
+      if (odom_.size() > 1 && odom_.back().stamp < odom_[odom_.size() - 2].stamp) {
+        odom_.erase(odom_.begin(), odom_.end() - 1);
+      }
+      if (odom_.size() > kOdomHistory) odom_.pop_front();
+    }
+    odom_cv_.notify_all();
   }
 
   void OnBumper(const explore::Bumper::ConstPtr& msg) {
-    std::lock_guard<std::mutex> lock(mutex_);
-    bumped_ = bumped_ || msg->front || msg->rear;
+    if (msg->front || msg->rear) bumped_ = true;
+  }
+
+  /// The odometry's body twist at stamp (m/s, rad/s): the newest sample not after it. With
+  /// stamp zero, or once tf_wait_s of wall time has passed without a sample at stamp (lockstep
+  /// only waits), the latest; zero before any.
+  Twist2 VelocityAt(const ros::Time& stamp) {
+    std::unique_lock<std::mutex> lock(odom_mutex_);
+    if (!stamp.isZero() && control_on_scan_) {
+      const auto deadline = std::chrono::steady_clock::now() +
+                            std::chrono::duration<double>(tf_wait_s_);
+      const bool arrived = odom_cv_.wait_until(lock, deadline, [&] {
+        return !ros::ok() || (!odom_.empty() && odom_.back().stamp >= stamp);
+      });
+      if (!arrived) {
+        ROS_WARN_THROTTLE(5.0, "explore_nav: no odometry at %.3f s after %.2f s: the latest",
+                          stamp.toSec(), tf_wait_s_);
+      }
+    }
+    if (odom_.empty()) return Twist2{};
+    if (stamp.isZero()) return odom_.back().twist;
+    for (auto it = odom_.rbegin(); it != odom_.rend(); ++it) {
+      if (it->stamp <= stamp) return it->twist;
+    }
+    return odom_.front().twist;
   }
 
   void OnGoal() {
@@ -277,22 +320,26 @@ class NavNode {
     }
   }
 
-  /// One control cycle with the latest robot pose.
-  void ControlCycle() {
+  /// One control cycle: with stamp zero (the timer) on the latest pose and odometry, as on a
+  /// robot; in lockstep on the pose and odometry at the scan's stamp, which is then also the
+  /// cycle's time. There /scan, /odom, /tf and /clock arrive on separate connections, and
+  /// whichever lags would otherwise feed the controller a state some scans old (it drove
+  /// the same goals 10-25% longer than the in-process backend, which steps them together).
+  void ControlCycle(const ros::Time& stamp) {
     if (!server_.isActive() || !navigator_->active()) return;
-    const ros::Time now = ros::Time::now();
+    const ros::Time now = stamp.isZero() ? ros::Time::now() : stamp;
     if (!navigator_->has_map()) {
       ROS_WARN_THROTTLE(5.0, "explore_nav: waiting for /map");
       return;
     }
     ros::Time pose_stamp;
-    const std::optional<Pose2> robot = PoseAt(base_frame_, ros::Time(0), &pose_stamp);
+    const std::optional<Pose2> robot = PoseAt(base_frame_, stamp, &pose_stamp);
     if (!robot) {
       Stop();
       return;
     }
-    const nav::CycleResult r = navigator_->Cycle(now.toSec(), *robot, velocity_, bumped_);
-    bumped_ = false;
+    const Twist2 velocity = VelocityAt(stamp);
+    const nav::CycleResult r = navigator_->Cycle(now.toSec(), *robot, velocity, bumped_.exchange(false));
     if (r.replanned) PublishPath(global_plan_pub_, navigator_->global_path(), now);
     switch (r.state) {
       case nav::GoalState::kIdle:
@@ -359,14 +406,23 @@ class NavNode {
   std::mutex mutex_;
   std::unique_ptr<nav::Navigator> navigator_;
   ros::Publisher cmd_pub_, global_plan_pub_, local_plan_pub_, costmap_pub_, ack_pub_;
+  ros::CallbackQueue sensor_queue_;  // before the subscribers that use it
   ros::Subscriber map_sub_, scan_sub_, odom_sub_, bumper_sub_;
   ros::Timer timer_;
-  Twist2 velocity_;
-  bool bumped_ = false;  // contact since the last control cycle
+  struct OdomSample {
+    ros::Time stamp;
+    Twist2 twist;
+  };
+  static constexpr size_t kOdomHistory = 64;  // 1.6 s at the simulator's 40 Hz
+  std::mutex odom_mutex_;
+  std::condition_variable odom_cv_;
+  std::deque<OdomSample> odom_;
+  std::atomic<bool> bumped_{false};  // contact since the last control cycle
   ros::Time last_costmap_pub_;
   double controller_hz_ = 10.0, costmap_period_s_ = 1.0, tf_wait_s_ = 0.5;
   bool control_on_scan_ = false;
   std::string map_frame_ = "map", base_frame_ = "base_link", odom_frame_ = "odom";
+  ros::AsyncSpinner sensor_spinner_;  // last: it stops before what its callbacks use goes
 };
 
 }  // namespace

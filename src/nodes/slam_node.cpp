@@ -211,7 +211,12 @@ class SlamNode {
     }
   }
 
+  // Once per stamp: tf2 drops (and every listener logs) a second map -> odom at the same time.
+  // In lockstep the timer can fire more than once at one simulated time, or at a scan's
+  // stamp before that scan is done; its correction then reaches tf with the next tick.
   void PublishTransform(const ros::Time& stamp) {
+    if (stamp == last_tf_stamp_) return;
+    last_tf_stamp_ = stamp;
     tf_broadcaster_.sendTransform(
         ros_bridge::TransformOf(slam_->MapToOdom(), map_frame_, odom_frame_, stamp));
   }
@@ -299,7 +304,7 @@ class SlamNode {
   double tf_period_s_ = 0.05;
   std::string map_frame_ = "map", odom_frame_ = "odom", base_frame_ = "base_link";
   bool has_sensor_pose_ = false, has_scan_ = false, dirty_ = false;
-  ros::Time last_stamp_, last_map_, session_start_;
+  ros::Time last_stamp_, last_map_, session_start_, last_tf_stamp_;
 };
 
 }  // namespace

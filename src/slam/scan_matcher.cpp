@@ -1,6 +1,7 @@
 #include "explore/slam/scan_matcher.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -129,6 +130,7 @@ struct Candidate {
   double response;
   double x, y, yaw;
   bool at_edge;  // on the outermost ring of coarse translations or angles
+  int i, j, a;   // coarse translation (i, j) and heading a, in steps from the guess
 };
 
 // The refinement's least-squares problem for ceres::TinySolver in local, scaled parameters
@@ -337,7 +339,7 @@ MatchResult CorrelativeScanMatcher::Match(const CorrelationMap& map,
         const bool at_edge = (half_c > 0 && (std::abs(i) == half_c || std::abs(j) == half_c)) ||
                              (n_coarse_angles > 0 && std::abs(a) == n_coarse_angles);
         candidates.push_back(
-            {score, response, guess.x + dx, guess.y + dy, guess.yaw + dyaw, at_edge});
+            {score, response, guess.x + dx, guess.y + dy, guess.yaw + dyaw, at_edge, i, j, a});
       }
     }
   }
@@ -378,11 +380,20 @@ MatchResult CorrelativeScanMatcher::Match(const CorrelationMap& map,
   const std::vector<Eigen::Vector2f>& fine_points = thin(o.fine_point_spacing_m);
   const double fine_norm =
       1.0 / (LikelihoodGrid::kMaxValue * static_cast<double>(fine_points.size()));
-  Candidate best{-1.0, 0.0, guess.x, guess.y, guess.yaw, false};
+  Candidate best{-1.0, 0.0, guess.x, guess.y, guess.yaw, false, 0, 0, 0};
+  // Fine headings lie on one lattice, guess.yaw + n fine steps, and each candidate searches
+  // n_fine_angles of them either side of its coarse heading. Candidates of one translation
+  // block at neighbouring coarse headings (the usual top few) overlap in half their headings:
+  // each (block, fine heading) is scored once.
+  std::vector<std::array<int, 3>> scored;
+  scored.reserve(n_best * (2 * n_fine_angles + 1));
   for (size_t k = 0; k < n_best; ++k) {
     const Candidate& c = candidates[k];
     for (int a = -n_fine_angles; a <= n_fine_angles; ++a) {
-      const double yaw = c.yaw + a * o.fine_angle_step_rad;
+      const std::array<int, 3> key{c.i, c.j, c.a * n_fine_angles + a};
+      if (std::find(scored.begin(), scored.end(), key) != scored.end()) continue;
+      scored.push_back(key);
+      const double yaw = guess.yaw + key[2] * o.fine_angle_step_rad;
       FineWindow(fine, fine_points, yaw, Eigen::Vector2d(c.x, c.y), lo_f, side_f, &scores);
       for (int j = 0; j < side_f; ++j) {
         for (int i = 0; i < side_f; ++i) {

@@ -54,7 +54,8 @@ class ParityTest(unittest.TestCase):
         # The ROS graph used to drive 6-26% farther: its control cycle took the latest /odom
         # and tf, which lag the scan on their own connections, so the controller saw a state
         # some scans old. On the odometry at the scan's stamp, thirteen runs (two with both
-        # cores busy) gave final paths of 13.25-13.58 m against the core's 13.57 m, but one of
+        # cores busy) gave final paths of 13.25-13.58 m against the core's 13.57 m (13.39 m
+        # since the scan matcher's fine lattice, 501b664; ROS 13.57 m in CI-like load), but one of
         # 14.82 m: at the fourth goal that robot went the other way round a box (5.9 m against
         # 4.6 m), a choice between near-equal routes that a cell of map decides. So a per-goal
         # path is within 5% of the core's at the median goal (a difference of the control loop

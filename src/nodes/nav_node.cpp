@@ -17,7 +17,6 @@
 #include <atomic>
 #include <cmath>
 #include <condition_variable>
-#include <deque>
 #include <iostream>
 #include <memory>
 #include <mutex>
@@ -25,6 +24,7 @@
 #include <string>
 
 #include "explore/nav/navigator.hpp"
+#include "explore/nav/twist_history.hpp"
 #include "explore/sim/robot_model.hpp"
 #include "param_reader.hpp"
 #include "ros_conversions.hpp"
@@ -206,14 +206,9 @@ class NavNode {
   void OnOdom(const nav_msgs::Odometry::ConstPtr& msg) {
     {
       std::lock_guard<std::mutex> lock(odom_mutex_);
-      odom_.push_back({msg->header.stamp, Twist2{msg->twist.twist.linear.x,
-                                                 msg->twist.twist.linear.y,
-                                                 msg->twist.twist.angular.z}});
-      // A time jump back (a reset, a bag loop) starts the history afresh.
-      if (odom_.size() > 1 && odom_.back().stamp < odom_[odom_.size() - 2].stamp) {
-        odom_.erase(odom_.begin(), odom_.end() - 1);
-      }
-      if (odom_.size() > kOdomHistory) odom_.pop_front();
+      twists_.Add(msg->header.stamp.toSec(),
+                  {msg->twist.twist.linear.x, msg->twist.twist.linear.y,
+                   msg->twist.twist.angular.z});
     }
     odom_cv_.notify_all();
   }
@@ -231,19 +226,15 @@ class NavNode {
       const auto deadline = std::chrono::steady_clock::now() +
                             std::chrono::duration<double>(tf_wait_s_);
       const bool arrived = odom_cv_.wait_until(lock, deadline, [&] {
-        return !ros::ok() || (!odom_.empty() && odom_.back().stamp >= stamp);
+        const std::optional<double> newest = twists_.newest_stamp_s();
+        return !ros::ok() || (newest && *newest >= stamp.toSec());
       });
       if (!arrived) {
         ROS_WARN_THROTTLE(5.0, "explore_nav: no odometry at %.3f s after %.2f s: the latest",
                           stamp.toSec(), tf_wait_s_);
       }
     }
-    if (odom_.empty()) return Twist2{};
-    if (stamp.isZero()) return odom_.back().twist;
-    for (auto it = odom_.rbegin(); it != odom_.rend(); ++it) {
-      if (it->stamp <= stamp) return it->twist;
-    }
-    return odom_.front().twist;
+    return (stamp.isZero() ? twists_.Latest() : twists_.At(stamp.toSec())).value_or(Twist2{});
   }
 
   void OnGoal() {
@@ -339,7 +330,8 @@ class NavNode {
       return;
     }
     const Twist2 velocity = VelocityAt(stamp);
-    const nav::CycleResult r = navigator_->Cycle(now.toSec(), *robot, velocity, bumped_.exchange(false));
+    const nav::CycleResult r =
+        navigator_->Cycle(now.toSec(), *robot, velocity, bumped_.exchange(false));
     if (r.replanned) PublishPath(global_plan_pub_, navigator_->global_path(), now);
     switch (r.state) {
       case nav::GoalState::kIdle:
@@ -409,14 +401,9 @@ class NavNode {
   ros::CallbackQueue sensor_queue_;  // before the subscribers that use it
   ros::Subscriber map_sub_, scan_sub_, odom_sub_, bumper_sub_;
   ros::Timer timer_;
-  struct OdomSample {
-    ros::Time stamp;
-    Twist2 twist;
-  };
-  static constexpr size_t kOdomHistory = 64;  // 1.6 s at the simulator's 40 Hz
   std::mutex odom_mutex_;
   std::condition_variable odom_cv_;
-  std::deque<OdomSample> odom_;
+  nav::TwistHistory twists_{64};  // 1.6 s at the simulator's 40 Hz
   std::atomic<bool> bumped_{false};  // contact since the last control cycle
   ros::Time last_costmap_pub_;
   double controller_hz_ = 10.0, costmap_period_s_ = 1.0, tf_wait_s_ = 0.5;

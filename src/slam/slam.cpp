@@ -286,6 +286,8 @@ void Slam::LinkNearChains(int id) {
   auto usable = [&](int k) {
     return !excluded[k] && !done[k] && Distance(graph_.pose(k), pose) <= d_max;
   };
+  // (distance of the chain's nearest keyframe, chain), matched nearest first.
+  std::vector<std::pair<double, std::vector<int>>> chains;
   for (int n = 0; n < id; ++n) {
     if (!near[n] || !usable(n)) continue;
     // The chain grows from a linked keyframe along the trajectory while it stays near.
@@ -293,11 +295,22 @@ void Slam::LinkNearChains(int id) {
     while (lo - 1 >= 0 && usable(lo - 1)) --lo;
     while (hi + 1 < id && usable(hi + 1)) ++hi;
     std::vector<int> chain;
+    double nearest_m = d_max;
     for (int k = lo; k <= hi; ++k) {
       chain.push_back(k);
       done[k] = 1;
+      nearest_m = std::min(nearest_m, Distance(graph_.pose(k), pose));
     }
     if (static_cast<int>(chain.size()) < options_.link_min_chain_size) continue;
+    chains.emplace_back(nearest_m, std::move(chain));
+  }
+  std::stable_sort(chains.begin(), chains.end(),
+                   [](const auto& a, const auto& b) { return a.first < b.first; });
+  if (options_.link_max_chains > 0 &&
+      chains.size() > static_cast<size_t>(options_.link_max_chains)) {
+    chains.resize(options_.link_max_chains);
+  }
+  for (const auto& [nearest_m, chain] : chains) {
     ++stats_.near_chain_attempts;
     // The graph already links the chain nearby, so the offset is small: the narrow window, and
     // the wide one only when the narrow optimum lies at its edge.

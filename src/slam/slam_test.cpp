@@ -392,6 +392,30 @@ TEST(Slam, EmptyAndNanScansAreSkipped) {
   EXPECT_TRUE(slam.keyframes().empty());
 }
 
+// Near-chain edges into each keyframe, with at most max_chains matched per keyframe, over
+// three laps of the ring (keyframes of the third lap lie near chains of the first two).
+std::vector<int> NearChainEdgesPerKeyframe(int max_chains) {
+  const auto world = RingWorld();
+  std::mt19937 rng(5);
+  const std::vector<Pose2> path = RingPath(0.1, 3.0);
+  SlamOptions options;
+  options.link_max_chains = max_chains;
+  Slam slam(options);
+  for (size_t i = 0; i < path.size(); ++i) slam.AddScan(Scan(world, path[i], 0.1 * i, &rng), path[i]);
+  std::vector<int> count(slam.graph().num_nodes(), 0);
+  for (const PoseGraphEdge& e : slam.graph().edges()) {
+    if (e.type == EdgeType::kNearChain) ++count[std::max(e.from, e.to)];
+  }
+  return count;
+}
+
+TEST(Slam, MatchesAtMostLinkMaxChainsNearChainsPerKeyframe) {
+  const std::vector<int> all = NearChainEdgesPerKeyframe(0);
+  EXPECT_GE(*std::max_element(all.begin(), all.end()), 2);  // the test has keyframes to cap
+  const std::vector<int> capped = NearChainEdgesPerKeyframe(1);
+  EXPECT_EQ(*std::max_element(capped.begin(), capped.end()), 1);
+}
+
 TEST(Slam, Deterministic) {
   const auto world = RingWorld();
   const std::vector<Pose2> path = RingPath(0.1, 0.4);

@@ -71,6 +71,11 @@ struct SlamOptions {
   double link_min_response = 0.6;
   /// Near chains shorter than this many keyframes are not matched.
   int link_min_chain_size = 5;
+  /// At most this many near chains are matched per keyframe, nearest first (0: all, as Karto).
+  /// Where the robot has crossed an area many times every keyframe there has several (6 on
+  /// average in the simulated office), each a map build and a match, for constraints the
+  /// nearest few already give.
+  int link_max_chains = 0;
 
   /// Loop closure: chains of at least loop_min_chain_size keyframes within
   /// loop_search_max_distance_m (metres) that the graph does not already connect nearby.

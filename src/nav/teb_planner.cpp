@@ -235,6 +235,11 @@ void TebPlanner::Optimize(const Twist2& velocity, const std::vector<Eigen::Vecto
   // evaluations per solve, 0.96 against 1.24 ms), and the benchmark's 20 goals took 25% fewer
   // cycles. Quadratic interpolation reached 16 of 20.
   options.line_search_interpolation_type = ceres::BISECTION;
+  // The hinge terms make the cost landscape kinked; a step that raises the cost a little can
+  // still lead somewhere better, and rejecting it costs an iteration. Nonmonotonic steps (Ceres
+  // keeps the best point seen): p50 0.81 -> 0.76 ms per cycle, and the benchmark's 20 goals in
+  // 1437 cycles instead of 1534.
+  options.use_nonmonotonic_steps = true;
   options.num_threads = 1;
   options.logging_type = ceres::SILENT;
   options.minimizer_progress_to_stdout = false;

@@ -15,6 +15,7 @@
 #include <tf2_ros/transform_listener.h>
 
 #include <atomic>
+#include <chrono>
 #include <cmath>
 #include <condition_variable>
 #include <iostream>
@@ -315,7 +316,7 @@ class NavNode {
   /// robot; in lockstep on the pose and odometry at the scan's stamp, which is then also the
   /// cycle's time. There /scan, /odom, /tf and /clock arrive on separate connections, and
   /// whichever lags would otherwise feed the controller a state some scans old (it drove
-  /// the same goals 10-25% longer than the in-process backend, which steps them together).
+  /// the parity episode 6-26% farther than the in-process backend, which steps them together).
   void ControlCycle(const ros::Time& stamp) {
     if (!server_.isActive() || !navigator_->active()) return;
     const ros::Time now = stamp.isZero() ? ros::Time::now() : stamp;

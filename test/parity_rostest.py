@@ -62,11 +62,11 @@ class ParityTest(unittest.TestCase):
         # shows at every goal) and the whole path within 15%. Final rho was 0.784-0.820 against
         # 0.797. At 46007ea (nonmonotonic TEB steps, two near chains per keyframe) seven runs
         # drove 13.47-13.74 m against the core's 13.55 m, with rho 0.778-0.820 against 0.806:
-        # the ROS runs differ among themselves by 0.042 on the same path. The simulator draws
-        # the range noise of every beam from one generator, and how many scans pass while the
-        # decision node (outside the lockstep) thinks differs from run to run, so later scans
-        # and the SLAM map differ too: no bound much below that holds against one deterministic
-        # core episode. The issue asks 0.02; the test allows 0.04.
+        # the ROS runs differ among themselves by 0.042 on the same path, so no bound much
+        # below that holds against one deterministic core episode. Why is not found: without
+        # the lidar's range noise three runs still spread by 0.021 (the SLAM maps differ with
+        # the graph's timing; the decision node is outside the lockstep). The issue asks 0.02;
+        # the test allows 0.04.
         ratios = sorted(
             (r["path_length_m"] - rp["path_length_m"]) / (c["path_length_m"] - cp["path_length_m"])
             for rp, r, cp, c in zip(ros, ros[1:], core, core[1:], strict=False)

@@ -5,7 +5,7 @@
 # the global planner crosses only cells the local planner drives with the robot along the path.
 controller_frequency_hz: 10.0  # control cycles per second of ROS time (thesis: 10) (0, inf)
 control_on_scan: false     # lockstep: one control cycle per /scan instead of the timer, acked on ~scan_ack
-tf_wait_s: 0.5             # lockstep: wait this long (wall time) for the laser's odometry at a scan's stamp, then take the latest (otherwise the latest at once when the stamp's is not there yet) [s] [0, inf)
+tf_wait_s: 0.5             # lockstep: wait this long (wall time) for the odometry (tf and /odom) and bumpers at a scan's stamp, then take the latest (otherwise the latest at once when the stamp's is not there yet) [s] [0, inf)
 replan_period_s: 1.0       # global replanning period while a goal is active [s] (0, inf)
 stuck_timeout_s: 15.0      # abort "stuck" when the path length still to go (along the current plan:
 stuck_min_progress_m: 0.1  #   a longer replan is no lack of progress) shrank by less than this within stuck_timeout_s [s], [m]

@@ -29,7 +29,7 @@ link_near_chains: true            # Karto's near chains: link to earlier chains 
 link_max_distance_m: 1.5          # search radius for near chains [m]
 link_min_response: 0.6            # accept a near-chain match above this response [0-1]
 link_min_chain_size: 5            # shortest near chain that is matched [keyframes]
-link_max_chains: 2                # at most this many near chains matched per keyframe, nearest first; 0 = all (Karto). The simulated office had 6 per keyframe, 63% of the wall time; Intel/FR079/MIT errors 0.0182/0.0417/0.0293 m with all, 0.0185/0.0413/0.0293 with 2 [-]
+link_max_chains: 2                # near chains matched per keyframe, nearest first; 0 = all (Karto); in a much-crossed area a keyframe has several, each a map build and a match [-]
 
 close_loops: true
 loop_search_max_distance_m: 4.0   # loop candidates: keyframes this close to the current pose [m]

@@ -51,26 +51,17 @@ class ParityTest(unittest.TestCase):
         self.assertGreaterEqual(len(ros), 4, "the scripted episode ended early")
         for r, c in zip(ros, core, strict=True):
             self.assertEqual((r["target"], r["outcome"]), (c["target"], c["outcome"]))
-        # The ROS graph used to drive 6-26% farther: its control cycle took the latest /odom
-        # and tf, which lag the scan on their own connections, so the controller saw a state
-        # some scans old. On the odometry at the scan's stamp, thirteen runs (two with both
-        # cores busy) gave final paths of 13.25-13.58 m against the core's 13.57 m (13.39 m
-        # since the scan matcher's fine lattice, 501b664; ROS 13.57 m in CI-like load), but one of
-        # 14.82 m: at the fourth goal that robot went the other way round a box (5.9 m against
-        # 4.6 m), a choice between near-equal routes that a cell of map decides. So a per-goal
-        # path is within 5% of the core's at the median goal (a difference of the control loop
-        # shows at every goal) and the whole path within 15%. Final rho was 0.784-0.820 against
-        # 0.797. At 46007ea (nonmonotonic TEB steps, two near chains per keyframe) seven runs
-        # drove 13.47-13.74 m against the core's 13.55 m, with rho 0.778-0.820 against 0.806:
-        # the ROS runs differ among themselves by 0.042 on the same path, so no bound much
-        # below that holds against one deterministic core episode. Why is not found: without
-        # the lidar's range noise three runs still spread by 0.021 (the SLAM maps differ with
-        # the graph's timing; the decision node is outside the lockstep). The issue asks 0.02;
-        # the test allows 0.04.
+        # A difference of the control loop shows at every goal (the ROS graph once drove 6-26%
+        # farther on stale odometry), so the median goal's path must agree within 5%. A single
+        # goal may go the other way round a box (one run in 13: 5.9 m against 4.6 m), so the
+        # whole path only within 15%. ROS runs spread 0.042 in final rho among themselves on
+        # the same path (cause not found), so rho within 0.04, not the issue's 0.02.
         ratios = sorted(
             (r["path_length_m"] - rp["path_length_m"]) / (c["path_length_m"] - cp["path_length_m"])
             for rp, r, cp, c in zip(ros, ros[1:], core, core[1:], strict=False)
+            if c["path_length_m"] - cp["path_length_m"] > 0.1  # goals the core drove to
         )
+        self.assertTrue(ratios, "no goal was driven to")
         median = ratios[len(ratios) // 2]
         self.assertAlmostEqual(median, 1.0, delta=0.05, msg=f"per-goal path ratios {ratios}")
         self.assertAlmostEqual(

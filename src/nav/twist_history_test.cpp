@@ -35,6 +35,14 @@ TEST(TwistHistory, KeepsOnlyTheLastCapacitySamples) {
   EXPECT_DOUBLE_EQ(h.At(1.0)->vx, 0.2);  // 1.0 fell out: the oldest left
 }
 
+TEST(TwistHistory, ARepeatedStampKeepsBothAndAnswersTheNewer) {
+  TwistHistory h(8);
+  h.Add(5.0, Vx(0.1));
+  h.Add(5.0, Vx(0.2));  // a reset publishes the same stamp again
+  EXPECT_DOUBLE_EQ(h.At(5.0)->vx, 0.2);
+  EXPECT_DOUBLE_EQ(*h.newest_stamp_s(), 5.0);
+}
+
 TEST(TwistHistory, TimeGoingBackStartsAfresh) {
   TwistHistory h(8);
   h.Add(10.0, Vx(0.1));

@@ -14,7 +14,6 @@
 #include <tf2_ros/buffer.h>
 #include <tf2_ros/transform_listener.h>
 
-#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <condition_variable>
@@ -206,35 +205,46 @@ class NavNode {
 
   void OnOdom(const nav_msgs::Odometry::ConstPtr& msg) {
     {
-      std::lock_guard<std::mutex> lock(odom_mutex_);
+      std::lock_guard<std::mutex> lock(sensor_mutex_);
       twists_.Add(msg->header.stamp.toSec(),
                   {msg->twist.twist.linear.x, msg->twist.twist.linear.y,
                    msg->twist.twist.angular.z});
     }
-    odom_cv_.notify_all();
+    sensor_cv_.notify_all();
   }
 
   void OnBumper(const explore::Bumper::ConstPtr& msg) {
-    if (msg->front || msg->rear) bumped_ = true;
+    {
+      std::lock_guard<std::mutex> lock(sensor_mutex_);
+      bumped_ = bumped_ || msg->front || msg->rear;
+      bumper_stamp_ = msg->header.stamp;
+    }
+    sensor_cv_.notify_all();
   }
 
-  /// The odometry's body twist at stamp (m/s, rad/s): the newest sample not after it. With
-  /// stamp zero, or once tf_wait_s of wall time has passed without a sample at stamp (lockstep
-  /// only waits), the latest; zero before any.
-  Twist2 VelocityAt(const ros::Time& stamp) {
-    std::unique_lock<std::mutex> lock(odom_mutex_);
+  /// The odometry's body twist at stamp (m/s, rad/s; the newest sample not after it) and
+  /// whether the bumpers touched since the last cycle. With stamp zero the latest. In lockstep
+  /// it first waits, up to tf_wait_s of wall time, for the odometry and (once any was heard)
+  /// the bumpers at stamp: the simulator publishes both with each scan. A sample more than a
+  /// second after stamp is from before a clock restart and does not count.
+  Twist2 SensorsAt(const ros::Time& stamp, bool* bumped) {
+    std::unique_lock<std::mutex> lock(sensor_mutex_);
     if (!stamp.isZero() && control_on_scan_) {
+      auto current = [&](double t) { return t >= stamp.toSec() && t < stamp.toSec() + 1.0; };
       const auto deadline = std::chrono::steady_clock::now() +
                             std::chrono::duration<double>(tf_wait_s_);
-      const bool arrived = odom_cv_.wait_until(lock, deadline, [&] {
-        const std::optional<double> newest = twists_.newest_stamp_s();
-        return !ros::ok() || (newest && *newest >= stamp.toSec());
+      const bool arrived = sensor_cv_.wait_until(lock, deadline, [&] {
+        const std::optional<double> odom = twists_.newest_stamp_s();
+        return !ros::ok() || (odom && current(*odom) &&
+                              (bumper_stamp_.isZero() || current(bumper_stamp_.toSec())));
       });
       if (!arrived) {
-        ROS_WARN_THROTTLE(5.0, "explore_nav: no odometry at %.3f s after %.2f s: the latest",
-                          stamp.toSec(), tf_wait_s_);
+        ROS_WARN_THROTTLE(5.0, "explore_nav: no odometry or bumpers at %.3f s after %.2f s: "
+                          "the latest", stamp.toSec(), tf_wait_s_);
       }
     }
+    *bumped = bumped_;
+    bumped_ = false;
     return (stamp.isZero() ? twists_.Latest() : twists_.At(stamp.toSec())).value_or(Twist2{});
   }
 
@@ -255,7 +265,10 @@ class NavNode {
         return;
       }
     }
-    bumped_ = false;
+    {
+      std::lock_guard<std::mutex> sensors(sensor_mutex_);
+      bumped_ = false;
+    }
     navigator_->SetGoal(pose, ros::Time::now().toSec());
   }
 
@@ -330,9 +343,9 @@ class NavNode {
       Stop();
       return;
     }
-    const Twist2 velocity = VelocityAt(stamp);
-    const nav::CycleResult r =
-        navigator_->Cycle(now.toSec(), *robot, velocity, bumped_.exchange(false));
+    bool bumped = false;
+    const Twist2 velocity = SensorsAt(stamp, &bumped);
+    const nav::CycleResult r = navigator_->Cycle(now.toSec(), *robot, velocity, bumped);
     if (r.replanned) PublishPath(global_plan_pub_, navigator_->global_path(), now);
     switch (r.state) {
       case nav::GoalState::kIdle:
@@ -402,10 +415,11 @@ class NavNode {
   ros::CallbackQueue sensor_queue_;  // before the subscribers that use it
   ros::Subscriber map_sub_, scan_sub_, odom_sub_, bumper_sub_;
   ros::Timer timer_;
-  std::mutex odom_mutex_;
-  std::condition_variable odom_cv_;
+  std::mutex sensor_mutex_;  // odometry and bumpers; taken after mutex_, never before
+  std::condition_variable sensor_cv_;
   nav::TwistHistory twists_{64};  // 1.6 s at the simulator's 40 Hz
-  std::atomic<bool> bumped_{false};  // contact since the last control cycle
+  bool bumped_ = false;     // contact since the last control cycle
+  ros::Time bumper_stamp_;  // of the latest /bumper message; zero before any
   ros::Time last_costmap_pub_;
   double controller_hz_ = 10.0, costmap_period_s_ = 1.0, tf_wait_s_ = 0.5;
   bool control_on_scan_ = false;

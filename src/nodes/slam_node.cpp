@@ -279,6 +279,7 @@ class SlamNode {
     dirty_ = false;
     last_map_ = ros::Time();
     last_stamp_ = ros::Time();
+    last_tf_stamp_ = ros::Time();
   }
 
   bool OnReset(std_srvs::Empty::Request&, std_srvs::Empty::Response&) {

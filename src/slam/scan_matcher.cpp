@@ -382,18 +382,24 @@ MatchResult CorrelativeScanMatcher::Match(const CorrelationMap& map,
       1.0 / (LikelihoodGrid::kMaxValue * static_cast<double>(fine_points.size()));
   Candidate best{-1.0, 0.0, guess.x, guess.y, guess.yaw, false, 0, 0, 0};
   // Fine headings lie on one lattice, guess.yaw + n fine steps, and each candidate searches
-  // n_fine_angles of them either side of its coarse heading. Candidates of one translation
-  // block at neighbouring coarse headings (the usual top few) overlap in half their headings:
-  // each (block, fine heading) is scored once.
+  // n_fine_angles of them either side of the lattice heading nearest its coarse one.
+  // Candidates of one translation block at neighbouring coarse headings (the usual top few)
+  // overlap in half their headings: each (block, fine heading) is scored once. With a fine
+  // step over twice the coarse one there is no fine search, only each coarse heading itself.
+  const bool lattice = n_fine_angles > 0;
+  const double fine_per_coarse = o.coarse_angle_step_rad / o.fine_angle_step_rad;
   std::vector<std::array<int, 3>> scored;
   scored.reserve(n_best * (2 * n_fine_angles + 1));
   for (size_t k = 0; k < n_best; ++k) {
     const Candidate& c = candidates[k];
+    const int centre = static_cast<int>(std::lround(c.a * fine_per_coarse));
     for (int a = -n_fine_angles; a <= n_fine_angles; ++a) {
-      const std::array<int, 3> key{c.i, c.j, c.a * n_fine_angles + a};
-      if (std::find(scored.begin(), scored.end(), key) != scored.end()) continue;
-      scored.push_back(key);
-      const double yaw = guess.yaw + key[2] * o.fine_angle_step_rad;
+      const std::array<int, 3> key{c.i, c.j, centre + a};
+      if (lattice) {
+        if (std::find(scored.begin(), scored.end(), key) != scored.end()) continue;
+        scored.push_back(key);
+      }
+      const double yaw = lattice ? guess.yaw + key[2] * o.fine_angle_step_rad : c.yaw;
       FineWindow(fine, fine_points, yaw, Eigen::Vector2d(c.x, c.y), lo_f, side_f, &scores);
       for (int j = 0; j < side_f; ++j) {
         for (int i = 0; i < side_f; ++i) {
@@ -401,7 +407,7 @@ MatchResult CorrelativeScanMatcher::Match(const CorrelationMap& map,
           const double x = c.x + (lo_f + i) * res, y = c.y + (lo_f + j) * res;
           const double score =
               penalize ? response * Penalty(x - guess.x, y - guess.y, yaw - guess.yaw) : response;
-          if (score > best.score) best = {score, response, x, y, yaw, c.at_edge};
+          if (score > best.score) best = {score, response, x, y, yaw, c.at_edge, c.i, c.j, c.a};
         }
       }
     }

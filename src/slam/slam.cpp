@@ -6,6 +6,7 @@
 #include <functional>
 #include <limits>
 #include <queue>
+#include <stdexcept>
 #include <utility>
 
 #include <Eigen/Cholesky>
@@ -56,7 +57,11 @@ Slam::Slam(const SlamOptions& options)
       loop_matcher_(options.loop_matcher),
       tracking_matcher_(options.tracking_matcher),
       graph_(options.pose_graph),
-      occupancy_(options.mapper) {}
+      occupancy_(options.mapper) {
+  if (options.link_max_chains < 0) {
+    throw std::invalid_argument("SlamOptions::link_max_chains must be >= 0 (0: every chain)");
+  }
+}
 
 void Slam::Reset() {
   selector_.Reset();
@@ -304,13 +309,14 @@ void Slam::LinkNearChains(int id) {
     if (static_cast<int>(chain.size()) < options_.link_min_chain_size) continue;
     chains.emplace_back(nearest_m, std::move(chain));
   }
-  std::stable_sort(chains.begin(), chains.end(),
-                   [](const auto& a, const auto& b) { return a.first < b.first; });
   if (options_.link_max_chains > 0 &&
       chains.size() > static_cast<size_t>(options_.link_max_chains)) {
+    std::stable_sort(chains.begin(), chains.end(),
+                     [](const auto& a, const auto& b) { return a.first < b.first; });
     chains.resize(options_.link_max_chains);
   }
-  for (const auto& [nearest_m, chain] : chains) {
+  for (const auto& entry : chains) {
+    const std::vector<int>& chain = entry.second;
     ++stats_.near_chain_attempts;
     // The graph already links the chain nearby, so the offset is small: the narrow window, and
     // the wide one only when the narrow optimum lies at its edge.

@@ -401,7 +401,9 @@ std::vector<int> NearChainEdgesPerKeyframe(int max_chains) {
   SlamOptions options;
   options.link_max_chains = max_chains;
   Slam slam(options);
-  for (size_t i = 0; i < path.size(); ++i) slam.AddScan(Scan(world, path[i], 0.1 * i, &rng), path[i]);
+  for (size_t i = 0; i < path.size(); ++i) {
+    slam.AddScan(Scan(world, path[i], 0.1 * i, &rng), path[i]);
+  }
   std::vector<int> count(slam.graph().num_nodes(), 0);
   for (const PoseGraphEdge& e : slam.graph().edges()) {
     if (e.type == EdgeType::kNearChain) ++count[std::max(e.from, e.to)];

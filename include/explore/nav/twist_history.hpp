@@ -13,7 +13,8 @@ namespace explore::nav {
 /// The last `capacity` (stamp, twist) samples, in the order they were added.
 class TwistHistory {
  public:
-  explicit TwistHistory(size_t capacity) : capacity_(capacity < 1 ? 1 : capacity) {}
+  /// Keeps the newest capacity samples (at least one).
+  explicit TwistHistory(std::size_t capacity) : capacity_(capacity < 1 ? 1 : capacity) {}
 
   /// Adds the twist (m/s, rad/s) measured at stamp_s. A stamp before the newest (a reset, a
   /// bag played again) starts the history afresh.
@@ -50,7 +51,7 @@ class TwistHistory {
     double stamp_s;
     Twist2 twist;
   };
-  size_t capacity_;
+  std::size_t capacity_;
   std::deque<Sample> samples_;
 };
 

@@ -24,8 +24,8 @@ struct CorrelativeScanMatcherOptions {
   int coarse_factor = 4;
   /// Angular step of the coarse search, radians.
   double coarse_angle_step_rad = 0.00873;
-  /// Angular step of the fine search, radians: headings guess + n steps, the
-  /// round(coarse / fine) of them either side of each coarse candidate's heading.
+  /// Angular step of the fine search, radians: headings guess + n steps, round(coarse / fine)
+  /// of them either side of the one nearest each coarse candidate's heading.
   double fine_angle_step_rad = 0.00175;
   /// Standard deviation of the Gaussian smear of map points in the grid, metres.
   double smear_sigma_m = 0.03;

@@ -71,7 +71,8 @@ struct SlamOptions {
   double link_min_response = 0.6;
   /// Near chains shorter than this many keyframes are not matched.
   int link_min_chain_size = 5;
-  /// At most this many near chains are matched per keyframe, nearest first (0: all, as Karto).
+  /// At most this many near chains are matched per keyframe, the nearest ones, whether their
+  /// matches pass or not (0: all, as Karto; negative is an error).
   /// Where the robot has crossed an area many times every keyframe there has several (6 on
   /// average in the simulated office), each a map build and a match, for constraints the
   /// nearest few already give.

@@ -291,7 +291,8 @@ void Slam::LinkNearChains(int id) {
   auto usable = [&](int k) {
     return !excluded[k] && !done[k] && Distance(graph_.pose(k), pose) <= d_max;
   };
-  // (distance of the chain's nearest keyframe, chain), matched nearest first.
+  // (distance of the chain's nearest keyframe, chain): when link_max_chains cuts, the nearest
+  // are kept; otherwise all are matched in trajectory order, as Karto.
   std::vector<std::pair<double, std::vector<int>>> chains;
   for (int n = 0; n < id; ++n) {
     if (!near[n] || !usable(n)) continue;

@@ -50,9 +50,7 @@ astar:
                                  #   goal 0.3 m off a real wall must not move); 0 = off [m]
   goal_clearance_radius_m: 0.2   # ... at most this far: the controller's xy_goal_tolerance_m, so that
                                  #   arriving there is arriving at the goal [m]
-  jump_points: true              # jump point search through zero-cost cells: the same path cost,
-                                 #   far fewer expansions in open space; false = plain A*
-  max_expansions: 0              # expanded cells (jump points count one); 0 = unlimited
+  max_expansions: 0              # 0 = unlimited
   time_budget_s: 0.5             # wall-clock budget per plan [s]
 smoother:
   resample_step_m: 0.1           # spacing of the smoothed global path [m]

@@ -66,7 +66,6 @@ void BindNav(py::module_& m) {
       .def_readwrite("goal_tolerance_m", &AStarOptions::goal_tolerance_m)
       .def_readwrite("goal_clearance_m", &AStarOptions::goal_clearance_m)
       .def_readwrite("goal_clearance_radius_m", &AStarOptions::goal_clearance_radius_m)
-      .def_readwrite("jump_points", &AStarOptions::jump_points)
       .def_readwrite("max_expansions", &AStarOptions::max_expansions)
       .def_readwrite("time_budget_s", &AStarOptions::time_budget_s);
 

@@ -60,7 +60,6 @@ void Costmap::Resize(const grid::GridMap& map) {
   distance_.assign(n, 0.0f);
   padded_.assign(static_cast<size_t>(width_ + 2) * (height_ + 2), kLethal);
   moves_.assign(padded_.size(), 0);
-  flat_.assign(padded_.size(), 0);
   // Distance and cost of every whole-cell squared distance up to the cap, and one entry past
   // it for everything farther.
   const float cap = static_cast<float>(options_.inflation_radius_m + resolution_m_);
@@ -196,10 +195,8 @@ int64_t Costmap::Reinflate(int x0, int y0, int x1, int y1) {
   }
   const int unknown_cost = std::clamp(options_.unknown_cost, 0, static_cast<int>(kMaxNonLethal));
   const double far_sq = static_cast<double>(distance_by_sq_.size() - 1);
-  // Cells whose traversability flips: only around them do the legal moves change. Cells whose
-  // cost changes at all: only around them does flatness change.
+  // Cells whose traversability flips: only around them do the legal moves change.
   int fx0 = x1, fy0 = y1, fx1 = x0 - 1, fy1 = y0 - 1;
-  int cx0 = x1, cy0 = y1, cx1 = x0 - 1, cy1 = y0 - 1;
   for (int y = y0; y < y1; ++y) {
     for (int x = x0; x < x1; ++x) {
       const size_t i = static_cast<size_t>(y) * width_ + x;
@@ -219,19 +216,11 @@ int64_t Costmap::Reinflate(int x0, int y0, int x1, int y1) {
         fx1 = std::max(fx1, x);
         fy1 = std::max(fy1, y);
       }
-      if (cell != c) {
-        cx0 = std::min(cx0, x);
-        cy0 = std::min(cy0, y);
-        cx1 = std::max(cx1, x);
-        cy1 = std::max(cy1, y);
-      }
       cell = c;
     }
   }
-  // A cell's moves and flatness depend on its 8 neighbours, so the ring around the changes
-  // changes too.
+  // A cell's moves depend on its 8 neighbours, so the ring around the flips changes too.
   if (fx1 >= fx0) UpdateMoves(fx0 - 1, fy0 - 1, fx1 + 2, fy1 + 2);
-  if (cx1 >= cx0) UpdateFlat(cx0 - 1, cy0 - 1, cx1 + 2, cy1 + 2);
   return static_cast<int64_t>(x1 - x0) * (y1 - y0);
 }
 
@@ -256,27 +245,6 @@ void Costmap::UpdateMoves(int x0, int y0, int x1, int y1) {
       const unsigned diagonals =
           beside(0, 2) << 4 | beside(1, 2) << 5 | beside(0, 3) << 6 | beside(1, 3) << 7;
       moves_[i] = static_cast<uint8_t>(free & (0x0fu | diagonals));
-    }
-  }
-}
-
-void Costmap::UpdateFlat(int x0, int y0, int x1, int y1) {
-  x0 = std::max(0, x0);
-  y0 = std::max(0, y0);
-  x1 = std::min(width_, x1);
-  y1 = std::min(height_, y1);
-  const int stride = padded_stride();
-  // Zero cost or not traversable: a neighbour that no move enters at a cost.
-  auto even = [this](int i) { return padded_[i] == kFree || padded_[i] >= kInscribed; };
-  for (int y = y0; y < y1; ++y) {
-    for (int x = x0; x < x1; ++x) {
-      const int i = Index(x, y);
-      bool flat = padded_[i] == kFree;
-      for (int dy = -1; dy <= 1 && flat; ++dy) {
-        const int row = i + dy * stride;
-        flat = even(row - 1) && even(row) && even(row + 1);
-      }
-      flat_[i] = flat;
     }
   }
 }

@@ -76,31 +76,10 @@ TEST(Costmap, IncrementalUpdatesMatchAFullRebuild) {
         ASSERT_FLOAT_EQ(inc.distance_m(x, y), full.distance_m(x, y));
         ASSERT_EQ(inc.padded_moves()[inc.Index(x, y)], full.padded_moves()[full.Index(x, y)])
             << x << "," << y << " round " << round;
-        ASSERT_EQ(inc.padded_flat()[inc.Index(x, y)], full.padded_flat()[full.Index(x, y)])
-            << x << "," << y << " round " << round;
       }
     }
   }
   EXPECT_EQ(inc.SetMap(m), 0);  // nothing changed, nothing recomputed
-}
-
-// A cell is flat when it and every traversable neighbour cost 0.
-TEST(Costmap, FlatCellsAreThoseWhereEveryMoveCostsItsLength) {
-  grid::GridMap m = EmptyMap(9, 7, 1.0);
-  m.cells[3 * 9 + 4] = 100;  // an obstacle at (4, 3)
-  CostmapOptions o;
-  o.inscribed_radius_m = 0.0;
-  o.inflation_radius_m = 1.0;  // costs on the 8 cells round the obstacle only
-  Costmap c(o);
-  c.SetMap(m);
-  auto flat = [&](int x, int y) { return c.padded_flat()[c.Index(x, y)] != 0; };
-  EXPECT_FALSE(flat(4, 3));  // lethal
-  EXPECT_GT(c.cost(3, 3), 0);
-  EXPECT_FALSE(flat(3, 3));  // inflated
-  EXPECT_EQ(c.cost(2, 3), 0);
-  EXPECT_FALSE(flat(2, 3));  // free, beside an inflated cell
-  EXPECT_TRUE(flat(1, 3));
-  EXPECT_TRUE(flat(0, 0));   // the border counts as lethal, not as a cost
 }
 
 TEST(Costmap, MovesFollowTheCornerRule) {

@@ -55,7 +55,6 @@ void ReadAStarOptions(ParamReader& r, nav::AStarOptions& o) {
   EXPLORE_READ(r, "astar/", o, goal_tolerance_m);
   EXPLORE_READ(r, "astar/", o, goal_clearance_m);
   EXPLORE_READ(r, "astar/", o, goal_clearance_radius_m);
-  EXPLORE_READ(r, "astar/", o, jump_points);
   int max_expansions = static_cast<int>(o.max_expansions);
   r.Read("astar/max_expansions", &max_expansions);
   o.max_expansions = max_expansions;

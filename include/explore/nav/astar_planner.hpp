@@ -1,6 +1,5 @@
 #pragma once
-// Grid A*: 8-connected, exact sqrt(2) diagonals, octile heuristic, cost-aware, no corner cutting;
-// jump point search (Harabor and Grastien 2011) over the cells where every move costs its length.
+// Grid A*: 8-connected, exact sqrt(2) diagonals, octile heuristic, cost-aware, no corner cutting.
 
 #include <cstdint>
 #include <string>
@@ -39,13 +38,7 @@ struct AStarOptions {
   /// How far a free goal may move for clearance, metres: keep it within the controller's goal
   /// tolerance, or the robot succeeds somewhere the caller did not ask for.
   double goal_clearance_radius_m = 0.2;
-  /// Jump point search where the costmap is flat (Costmap::padded_flat): a search reaching such
-  /// a cell does not expand the cells that an equally short path already covers, but scans
-  /// along straight and diagonal lines to the next cell where paths branch (an obstacle corner,
-  /// a cost, the goal). The cost found is the same; among equal-cost paths it may return
-  /// another. false = plain A*, which expands every cell it reaches.
-  bool jump_points = true;
-  int64_t max_expansions = 0;         ///< expanded cells (jump points count one); 0 = no limit
+  int64_t max_expansions = 0;         ///< 0 = no limit
   double time_budget_s = 1.0;         ///< wall-clock budget, 0 = no limit
 };
 
@@ -57,7 +50,7 @@ struct PlanResult {
   double length_m = 0.0;               ///< geometric length of the cell path
   bool start_moved = false;            ///< start escaped to the nearest free cell
   bool goal_moved = false;             ///< goal moved to the nearest reachable cell
-  int64_t expansions = 0;              ///< cells expanded (with jump points, the jump points)
+  int64_t expansions = 0;
   bool ok() const { return status == PlanStatus::kSuccess; }
 };
 
@@ -77,35 +70,28 @@ class AStarPlanner {
 
  private:
   /// A* from start to goal (padded indices); true when the goal was reached, with its optimal
-  /// cost. With jump points off, a failed search has expanded the whole component of the start,
-  /// each cell with its optimal cost.
-  bool Search(const Costmap& costmap, int start, int goal, bool jump_points, PlanResult* result);
+  /// cost. On failure the whole component of the start is closed, each cell with its optimal
+  /// cost.
+  bool Search(const Costmap& costmap, int start, int goal, PlanResult* result);
   /// Traversable cells within radius_m of a cell (padded indices), nearest first; with
   /// clearance_m > 0 the cells at least that far from obstacles and in sight of the cell come
   /// first (nearest first), then the others unless clear_only.
   std::vector<int> TraversableNear(const Costmap& costmap, int cx, int cy, double radius_m,
                                    double clearance_m = 0.0, bool clear_only = false) const;
   void Extract(const Costmap& costmap, int goal, PlanResult* result) const;
-  /// True when the last search reached the cell (padded index).
-  bool Reached(int i) const { return g_[i] != kUnreached; }
-
-  static constexpr double kUnreached = 1e300;
-  /// An open-list entry: the cell, its cost when pushed and the direction it was reached in.
-  struct Open {
-    double g;
-    int32_t cell;
-    uint8_t dir;  // direction index (0..7) of the line into the cell, 8 = the start
-  };
+  bool Closed(int i) const { return state_[i] == closed_stamp_; }
 
   AStarOptions options_;
-  // Per cell: cost from the start (kUnreached when the last search did not reach it) and the
-  // padded index of the cell it was reached from, a straight or diagonal line away (-1: start).
-  std::vector<double> g_;
-  std::vector<int32_t> parent_;
-  std::vector<int32_t> reached_;  // cells with a cost, reset to kUnreached by the next search
-  // Open cells by f, in buckets (see Search for why that stays exact). A superseded entry
-  // carries a higher cost than its cell's and is skipped.
-  BucketQueue<Open> queue_;
+  // Per cell, in separate arrays so the common check (closed already?) touches 2 bytes:
+  // state_ == closed_stamp_: closed, == closed_stamp_ - 1: open, else not seen this search.
+  // Stamps advance by 2 per search, so nothing is cleared between searches.
+  std::vector<uint16_t> state_;
+  std::vector<double> g_;        // cost from the start, valid when open or closed
+  std::vector<uint8_t> parent_;  // direction index (0..7) of the step into the cell, 8 = start
+  uint16_t closed_stamp_ = 1;
+  // Padded cell indices by f, in buckets (see Search for why that stays exact). A superseded
+  // entry pops after its cell is closed and is skipped.
+  BucketQueue<int32_t> queue_;
   double step_mult_[256];
 };
 

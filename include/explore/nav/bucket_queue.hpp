@@ -38,13 +38,6 @@ class BucketQueue {
     ++size_;
   }
 
-  /// The item the next pop returns when it comes from the same bucket as the last pop, else
-  /// nullptr: a caller can prefetch what it will read for it.
-  const Value* next_in_bucket() const {
-    const std::vector<Value>& b = ring_[current_ & mask_];
-    return b.empty() ? nullptr : &b.back();
-  }
-
   /// Removes an item of the lowest non-empty bucket and stores that bucket's index.
   Value pop(int64_t* bucket) {
     while (ring_[current_ & mask_].empty()) ++current_;

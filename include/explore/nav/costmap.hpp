@@ -82,10 +82,6 @@ class Costmap {
   /// cells beside it (no corner cutting). Kept up to date with the costs, so a planner reads one
   /// byte per expansion instead of eight costs.
   const uint8_t* padded_moves() const { return moves_.data(); }
-  /// Per padded cell, 1 when the cell costs 0 and so does every traversable neighbour: every
-  /// legal move into or around it costs its length alone, the uniform cost under which a
-  /// planner may skip symmetric paths (jump points). 0 on the border.
-  const uint8_t* padded_flat() const { return flat_.data(); }
   /// Index into padded_costs() of map cell (cx, cy).
   int Index(int cx, int cy) const { return (cy + 1) * (width_ + 2) + cx + 1; }
 
@@ -98,8 +94,6 @@ class Costmap {
   int64_t Reinflate(int x0, int y0, int x1, int y1);
   /// Recomputes padded_moves() of the map cells in [x0, x1) x [y0, y1) (clamped to the map).
   void UpdateMoves(int x0, int y0, int x1, int y1);
-  /// Recomputes padded_flat() of the map cells in [x0, x1) x [y0, y1) (clamped to the map).
-  void UpdateFlat(int x0, int y0, int x1, int y1);
   bool Blocking(size_t i) const { return static_layer_[i] == kLethal || scan_layer_[i] != 0; }
 
   CostmapOptions options_;
@@ -111,7 +105,6 @@ class Costmap {
   std::vector<float> distance_;
   std::vector<uint8_t> padded_;
   std::vector<uint8_t> moves_;  // padded like padded_; 0 on the border
-  std::vector<uint8_t> flat_;   // padded like padded_; 0 on the border
   // By squared distance in cells (0 .. the cap's square + 1): distance in metres and cost.
   std::vector<float> distance_by_sq_;
   std::vector<uint8_t> cost_by_sq_;

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 #include <queue>
 #include <random>
@@ -247,6 +248,68 @@ TEST(AStar, CostEqualsDijkstraOnRandomGrids) {
       EXPECT_NEAR(r.cost, ref, 1e-9 * ref) << trial;  // exact up to summation order
     }
   }
+}
+
+// Cost of a cell path under the planner's step costs; -1 when a step is not a legal move.
+double PathCost(const Costmap& c, const std::vector<Eigen::Vector2i>& cells, double cost_factor) {
+  double total = 0.0;
+  for (size_t k = 1; k < cells.size(); ++k) {
+    const Eigen::Vector2i a = cells[k - 1], d = cells[k] - a;
+    if (d.cwiseAbs().maxCoeff() != 1 || !c.Traversable(cells[k].x(), cells[k].y())) return -1.0;
+    if (d.x() && d.y() && (!c.Traversable(a.x() + d.x(), a.y()) ||
+                           !c.Traversable(a.x(), a.y() + d.y()))) {
+      return -1.0;
+    }
+    total += (d.x() && d.y() ? std::sqrt(2.0) : 1.0) *
+             (1.0 + cost_factor * std::min<int>(c.cost(cells[k].x(), cells[k].y()), 252) / 252.0);
+  }
+  return total;
+}
+
+// Dijkstra's cost on maps that mix open space, walls with gaps and inflation costs, from random
+// starts to random goals, and the path returned is a legal one of that cost.
+TEST(AStar, OptimalBetweenRandomCellsOfInflatedMaps) {
+  std::mt19937 rng(5);
+  int solved = 0;
+  for (int trial = 0; trial < 1000; ++trial) {
+    grid::GridMap m;
+    m.width = 8 + static_cast<int>(rng() % 40);
+    m.height = 8 + static_cast<int>(rng() % 40);
+    m.resolution_m = 0.05;
+    m.cells.assign(static_cast<size_t>(m.width) * m.height, 0);
+    const int density = static_cast<int>(rng() % 35);
+    for (auto& v : m.cells) v = static_cast<int>(rng() % 100) < density ? 100 : 0;
+    // A few walls with gaps, so some maps have long open runs and corners.
+    for (int w = static_cast<int>(rng() % 3); w > 0; --w) {
+      const int x = static_cast<int>(rng() % m.width);
+      for (int y = 0; y < m.height; ++y) {
+        if (rng() % 6) m.cells[static_cast<size_t>(y) * m.width + x] = 100;
+      }
+    }
+    CostmapOptions o;
+    o.inscribed_radius_m = trial % 2 ? 0.0 : 0.04;
+    o.inflation_radius_m = std::array<double, 3>{0.0, 0.1, 0.25}[trial % 3];
+    Costmap c(o);
+    c.SetMap(m);
+    const Eigen::Vector2i s(static_cast<int>(rng() % m.width), static_cast<int>(rng() % m.height));
+    const Eigen::Vector2i g(static_cast<int>(rng() % m.width), static_cast<int>(rng() % m.height));
+    if (!c.Traversable(s.x(), s.y()) || !c.Traversable(g.x(), g.y())) continue;
+    const double factor = AStarOptions().cost_factor;
+    const double ref = Dijkstra(c, s, g, factor);
+    AStarPlanner planner;
+    const PlanResult r = planner.PlanCells(c, s, g);
+    if (ref < 0) {
+      EXPECT_EQ(r.status, PlanStatus::kNoPath) << trial;
+      continue;
+    }
+    ASSERT_TRUE(r.ok()) << trial;
+    ++solved;
+    EXPECT_NEAR(r.cost, ref, 1e-9 * (1.0 + ref)) << trial;
+    ASSERT_EQ(r.cells.front(), s) << trial;
+    ASSERT_EQ(r.cells.back(), g) << trial;
+    EXPECT_NEAR(PathCost(c, r.cells, factor), ref, 1e-9 * (1.0 + ref)) << trial;
+  }
+  EXPECT_GT(solved, 250);
 }
 
 }  // namespace

@@ -119,14 +119,6 @@ int64_t Costmap::SetMap(const grid::GridMap& unpadded) {
 
 int64_t Costmap::SetScanObstacles(const std::vector<Eigen::Vector2d>& points_m) {
   if (static_layer_.empty()) return 0;
-  int x0 = width_, y0 = height_, x1 = -1, y1 = -1;
-  auto grow = [&](size_t i) {
-    const int cx = static_cast<int>(i % width_), cy = static_cast<int>(i / width_);
-    x0 = std::min(x0, cx);
-    y0 = std::min(y0, cy);
-    x1 = std::max(x1, cx);
-    y1 = std::max(y1, cy);
-  };
   std::vector<size_t> cells;
   cells.reserve(points_m.size());
   for (const auto& p : points_m) {
@@ -139,8 +131,11 @@ int64_t Costmap::SetScanObstacles(const std::vector<Eigen::Vector2d>& points_m) 
   if (cells == scan_cells_) return 0;
   // Only cells entering or leaving the layer whose blocking state flips change distances and
   // costs; most endpoints fall on walls the static layer already holds. Both lists are sorted.
+  std::vector<CellBox> flipped;
   auto flips = [&](size_t i) {
-    if (static_layer_[i] != kLethal) grow(i);
+    if (static_layer_[i] == kLethal) return;
+    const int cx = static_cast<int>(i % width_), cy = static_cast<int>(i / width_);
+    flipped.push_back({cx, cy, cx, cy});
   };
   size_t a = 0, b = 0;
   while (a < scan_cells_.size() || b < cells.size()) {
@@ -156,9 +151,40 @@ int64_t Costmap::SetScanObstacles(const std::vector<Eigen::Vector2d>& points_m) 
     }
   }
   scan_cells_ = std::move(cells);
-  if (x1 < 0) return 0;
+  // A scan's flips lie along the walls in view, often in a few groups metres apart: one
+  // window each costs less than one window round them all. The EDT of a window reaches 2r
+  // past its flips (the window r, the obstacles that reach it r more).
   const int r = static_cast<int>(std::ceil(options_.inflation_radius_m / resolution_m_)) + 1;
-  return Reinflate(x0 - r, y0 - r, x1 + 1 + r, y1 + 1 + r);
+  MergeBoxes(&flipped, 2 * r);
+  int64_t recomputed = 0;
+  for (const CellBox& f : flipped) {
+    recomputed += Reinflate(f.x0 - r, f.y0 - r, f.x1 + 1 + r, f.y1 + 1 + r);
+  }
+  return recomputed;
+}
+
+void MergeBoxes(std::vector<CellBox>* boxes, int pad) {
+  auto area = [pad](const CellBox& b) {
+    return static_cast<int64_t>(b.x1 - b.x0 + 1 + 2 * pad) * (b.y1 - b.y0 + 1 + 2 * pad);
+  };
+  std::vector<CellBox>& v = *boxes;
+  for (bool merged = true; merged;) {
+    merged = false;
+    for (size_t i = 0; i < v.size(); ++i) {
+      for (size_t j = i + 1; j < v.size();) {
+        const CellBox u{std::min(v[i].x0, v[j].x0), std::min(v[i].y0, v[j].y0),
+                        std::max(v[i].x1, v[j].x1), std::max(v[i].y1, v[j].y1)};
+        if (area(u) <= area(v[i]) + area(v[j])) {
+          v[i] = u;
+          v[j] = v.back();
+          v.pop_back();
+          merged = true;
+        } else {
+          ++j;
+        }
+      }
+    }
+  }
 }
 
 int64_t Costmap::Reinflate(int x0, int y0, int x1, int y1) {

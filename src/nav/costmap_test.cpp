@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include <cmath>
 #include <random>
 
@@ -80,6 +82,18 @@ TEST(Costmap, IncrementalUpdatesMatchAFullRebuild) {
     }
   }
   EXPECT_EQ(inc.SetMap(m), 0);  // nothing changed, nothing recomputed
+}
+
+// Windows of work round groups of cells: near cells share one, far groups keep their own.
+TEST(Costmap, MergeBoxesJoinsOnlyWhereOneWindowCostsLess) {
+  std::vector<CellBox> boxes{{0, 0, 0, 0}, {3, 0, 3, 0}, {100, 100, 100, 100}};
+  MergeBoxes(&boxes, 10);
+  ASSERT_EQ(boxes.size(), 2u);
+  std::sort(boxes.begin(), boxes.end(), [](const CellBox& a, const CellBox& b) { return a.x0 < b.x0; });
+  EXPECT_EQ(boxes[0].x0, 0);
+  EXPECT_EQ(boxes[0].x1, 3);
+  EXPECT_EQ(boxes[1].x0, 100);
+  EXPECT_EQ(boxes[1].y1, 100);
 }
 
 TEST(Costmap, MovesFollowTheCornerRule) {

@@ -33,6 +33,15 @@ struct CostmapOptions {
 inline constexpr int kMoveDx[8] = {1, -1, 0, 0, 1, -1, 1, -1};
 inline constexpr int kMoveDy[8] = {0, 0, 1, -1, 1, 1, -1, -1};
 
+/// Cells [x0, x1] x [y0, y1] (inclusive) of a map.
+struct CellBox {
+  int x0, y0, x1, y1;
+};
+
+/// Merges boxes until no two of them, grown by pad cells on every side, cover less area
+/// apart than the one box round both (work that scales with a grown box's area: an EDT).
+void MergeBoxes(std::vector<CellBox>* boxes, int pad);
+
 /// Cell costs: 0 free, 1..252 inflated, 253 inscribed (collision for the robot centre),
 /// 254 lethal, 255 unknown and not traversable. Also keeps the Euclidean distance from each cell
 /// to the nearest obstacle, in metres, capped at inflation_radius_m + one cell.

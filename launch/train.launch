@@ -44,6 +44,7 @@
       <arg name="real_time_factor" value="$(arg real_time_factor)"/>
       <arg name="seed" value="$(arg seed)"/>
       <arg name="rviz" value="$(arg rviz)"/>
+      <arg name="hold_between_goals" value="true"/>
     </include>
     <node pkg="explore" type="explore_decision" name="explore_decision" output="screen"
           required="true">

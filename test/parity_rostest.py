@@ -52,10 +52,11 @@ class ParityTest(unittest.TestCase):
         for r, c in zip(ros, core, strict=True):
             self.assertEqual((r["target"], r["outcome"]), (c["target"], c["outcome"]))
         # A difference of the control loop shows at every goal (the ROS graph once drove 6-26%
-        # farther on stale odometry), so the median goal's path must agree within 5%. A single
-        # goal may go the other way round a box (one run in 13: 5.9 m against 4.6 m), so the
-        # whole path only within 15%. ROS runs spread 0.042 in final rho among themselves on
-        # the same path (cause not found), so rho within 0.04, not the 0.02.
+        # farther on stale odometry), so the median goal's path must agree within 5%, and the
+        # whole path within 5% as well (12 runs with the graph held between goals: 13.36-13.57 m
+        # against 13.51 m). The graph is not yet bit-exact (its first goal is; ROS runs part at
+        # goal 3, where the robot enters a room and a few cells of map move rho by 0.03), so
+        # final rho within 0.04, not the 0.02 (6 runs: -0.017 to +0.025).
         ratios = sorted(
             (r["path_length_m"] - rp["path_length_m"]) / (c["path_length_m"] - cp["path_length_m"])
             for rp, r, cp, c in zip(ros, ros[1:], core, core[1:], strict=False)
@@ -67,7 +68,7 @@ class ParityTest(unittest.TestCase):
         self.assertAlmostEqual(
             ros[-1]["path_length_m"],
             core[-1]["path_length_m"],
-            delta=0.15 * core[-1]["path_length_m"],
+            delta=0.05 * core[-1]["path_length_m"],
         )
         self.assertAlmostEqual(ros[-1]["rho"], core[-1]["rho"], delta=0.04)
 

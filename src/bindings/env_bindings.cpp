@@ -48,7 +48,8 @@ void BindEnv(py::module_& m) {
       .def_readwrite("map_update_interval_s", &ExploreEnvOptions::map_update_interval_s)
       .def_readwrite("map_resolution_m", &ExploreEnvOptions::map_resolution_m)
       .def_readwrite("goal_timeout_s", &ExploreEnvOptions::goal_timeout_s)
-      .def_readwrite("map_wait_s", &ExploreEnvOptions::map_wait_s);
+      .def_readwrite("map_wait_s", &ExploreEnvOptions::map_wait_s)
+      .def_readwrite("map_latency_s", &ExploreEnvOptions::map_latency_s);
 
   py::class_<env::NavOutcome>(m, "NavOutcome")
       .def_readonly("status", &env::NavOutcome::status)

@@ -10,10 +10,8 @@ ExploreEnvOptions WithRobot(ExploreEnvOptions o) {
   nav::ApplyFootprint(o.sim.robot.footprint, &o.nav);
   const sim::LidarOptions& lidar = o.sim.robot.lidar;
   o.slam.sensor_pose = {lidar.mount_x_m, lidar.mount_y_m, lidar.mount_yaw_rad};
-  // Deterministic whatever the machine's load: the planners stop on their iteration limits,
-  // not on wall-clock budgets.
-  o.nav.teb.time_budget_s = 0.0;
-  o.nav.astar.time_budget_s = 0.0;
+  // Deterministic whatever the machine's load.
+  nav::WithoutWallClockBudgets(&o.nav);
   return o;
 }
 
@@ -30,8 +28,15 @@ Pose2 ExploreEnv::Reset(sim::StartMode mode, const Pose2& pose, int64_t seed) {
   slam_.Reset();
   navigator_.Cancel();
   has_map_ = dirty_ = recording_ = bumped_ = false;
-  // As the decision node: the first map of the new episode (the first scan is a keyframe).
+  // As the decision node: the first map of the new episode (the first scan is a keyframe);
+  // and as explore_nav holds sim time from map_wait_s after a reset until the first goal.
+  const double t_reset = sim_.time_s();
   while (!has_map_) Step();
+  observed_map_ = map_;
+  observed_seq_ = map_seq_;
+  for (bool past = false; !past;) {
+    past = Step() && sim_.last_scan().stamp_s > t_reset + options_.map_wait_s;
+  }
   return start;
 }
 
@@ -66,12 +71,18 @@ void ExploreEnv::OnScan() {
   if (dirty_ && (!has_map_ || now - last_map_s_ >= options_.map_update_interval_s)) {
     ScopedTimer timer(&stats_.map_s);
     map_ = slam_.BuildMap(options_.map_resolution_m);
-    navigator_.SetMap(map_);
+    nav_map_ = map_;
+    nav_map_s_ = now;
+    nav_map_pending_ = true;
     has_map_ = true;
     dirty_ = false;
     last_map_s_ = now;
     ++map_seq_;
     ++stats_.maps;
+  }
+  if (nav_map_pending_ && now >= nav_map_s_ + options_.map_latency_s - 1e-9) {
+    navigator_.SetMap(nav_map_);
+    nav_map_pending_ = false;
   }
   const Pose2 robot = pose();
   {
@@ -117,6 +128,8 @@ NavOutcome ExploreEnv::Navigate(const Pose2& goal) {
   recording_ = false;
   sim_.SetCommand(Twist2{});
   NavOutcome out = std::move(outcome_);
+  observed_map_ = map_;  // the latest before the result, unless a newer one comes in time
+  observed_seq_ = map_seq_;
   out.duration_s = sim_.time_s() - t0;
   if (timed_out) {
     out.status = "failed";
@@ -129,10 +142,19 @@ NavOutcome ExploreEnv::Navigate(const Pose2& goal) {
     out.status = collision || bumped_during ? "collision" : "failed";
     out.reason = "ABORTED: " + last_cycle_.message;
   }
-  // As the decision node: wait for a map newer than the result, at most map_wait_s.
+  // As the decision node: the goal is scored on the first map within map_wait_s after the
+  // result, else on the latest before it; and as explore_nav holding sim time between goals,
+  // the robot stands until the first scan after that window, when the next goal may start.
   const int64_t seq = map_seq_;
   const double t_end = sim_.time_s();
-  while (map_seq_ == seq && sim_.time_s() - t_end < options_.map_wait_s) Step();
+  for (;;) {
+    const bool scanned = Step();
+    if (map_seq_ != seq && observed_seq_ == seq && last_map_s_ <= t_end + options_.map_wait_s) {
+      observed_map_ = map_;
+      observed_seq_ = map_seq_;
+    }
+    if (scanned && sim_.last_scan().stamp_s > t_end + options_.map_wait_s) break;
+  }
   return out;
 }
 

@@ -27,7 +27,10 @@ TEST(ExploreEnv, ResetMapsAndNavigateReachesTheOtherRoom) {
   const Pose2 start = env.Reset(sim::StartMode::kWorldDefault, {}, 0);
   EXPECT_NEAR(start.x, 1.5, 1e-9);
   EXPECT_GT(env.map().width, 0);  // the first scan's map
-  EXPECT_NEAR(env.pose().x, 0.0, 1e-6);  // the map frame starts at the robot
+  // The map frame starts at the robot; the scans of the 1.5 s it then stands (as explore_nav
+  // holds sim time until the first goal) move the estimate by well under a centimetre.
+  EXPECT_NEAR(env.pose().x, 0.0, 0.01);
+  EXPECT_GE(env.time_s(), 1.5);
   // The other room's centre, in the map frame (= world minus the start here: yaw 0).
   const NavOutcome out = env.Navigate({3.0, 0.0, 0.0});
   EXPECT_EQ(out.status, "succeeded") << out.reason;

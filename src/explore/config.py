@@ -26,6 +26,8 @@ _NODE_ONLY_KEYS = {
     "odom_rate_hz",
     "start_mode",
     "lockstep_ack_topics",
+    "lockstep_command_topic",
+    "reset_services",
     "lockstep_ack_timeout_s",
     "min_scan_subscribers",
     "frames",
@@ -45,6 +47,9 @@ _NAV_NODE_ONLY_KEYS = {
     "control_on_scan",
     "costmap_publish_period_s",
     "tf_wait_s",
+    "hold_between_goals",
+    "hold_after_result_s",
+    "map_latency_s",
     "frames",
 }
 SLAM_YAML = CONFIG_DIR / "slam.yaml"
@@ -130,6 +135,7 @@ def load_env_options(
     slam_doc = read_yaml(slam_yaml)
     o.map_update_interval_s = float(slam_doc.get("map_update_interval_s", o.map_update_interval_s))
     o.map_resolution_m = float(slam_doc.get("map_resolution_m", o.map_resolution_m))
+    o.map_latency_s = float(read_yaml(nav_yaml).get("map_latency_s", o.map_latency_s))
     return o
 
 

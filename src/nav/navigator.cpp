@@ -34,6 +34,11 @@ std::vector<Eigen::Vector2d> ScanEndpoints(const Pose2& laser, const std::vector
   return points;
 }
 
+void WithoutWallClockBudgets(NavigatorOptions* o) {
+  o->teb.time_budget_s = 0.0;
+  o->astar.time_budget_s = 0.0;
+}
+
 void Validate(const NavigatorOptions& o) {
   if (o.global_planner != "astar" && o.global_planner != "ompl") {
     throw std::invalid_argument("global_planner must be astar or ompl, not " + o.global_planner);

@@ -3,6 +3,7 @@
 #include <actionlib/server/simple_action_server.h>
 #include <explore/Bumper.h>
 #include <geometry_msgs/Twist.h>
+#include <geometry_msgs/TwistStamped.h>
 #include <move_base_msgs/MoveBaseAction.h>
 #include <nav_msgs/OccupancyGrid.h>
 #include <nav_msgs/Odometry.h>
@@ -17,11 +18,14 @@
 #include <chrono>
 #include <cmath>
 #include <condition_variable>
+#include <deque>
 #include <iostream>
+#include <iterator>
 #include <memory>
 #include <mutex>
 #include <optional>
 #include <string>
+#include <utility>
 
 #include "explore/nav/navigator.hpp"
 #include "explore/nav/twist_history.hpp"
@@ -135,10 +139,17 @@ class NavNode {
         sensor_spinner_(1, &sensor_queue_) {
     const sim::FootprintOptions fp = ros_bridge::ReadRobotModel(nh_).footprint;
     ParamReader r(pnh_);
-    navigator_ = std::make_unique<nav::Navigator>(ReadNavigatorOptions(r, fp));
+    nav::NavigatorOptions options = ReadNavigatorOptions(r, fp);
     r.Read("controller_frequency_hz", &controller_hz_);
     r.Read("control_on_scan", &control_on_scan_);
+    // In lockstep sim time waits for the controller, as in the in-process backend, and the
+    // same episode should come out whatever the machine's load.
+    if (control_on_scan_) nav::WithoutWallClockBudgets(&options);
+    navigator_ = std::make_unique<nav::Navigator>(options);
     r.Read("tf_wait_s", &tf_wait_s_);
+    r.Read("hold_between_goals", &hold_between_goals_);
+    r.Read("hold_after_result_s", &hold_after_result_s_);
+    r.Read("map_latency_s", &map_latency_s_);
     r.Read("costmap_publish_period_s", &costmap_period_s_);
     r.Read("frames/map", &map_frame_);
     r.Read("frames/base", &base_frame_);
@@ -149,7 +160,7 @@ class NavNode {
     global_plan_pub_ = pnh_.advertise<nav_msgs::Path>("global_plan", 1, true);
     local_plan_pub_ = pnh_.advertise<nav_msgs::Path>("local_plan", 1);
     costmap_pub_ = pnh_.advertise<nav_msgs::OccupancyGrid>("costmap", 1, true);
-    ack_pub_ = pnh_.advertise<std_msgs::Header>("scan_ack", 10);
+    ack_pub_ = pnh_.advertise<geometry_msgs::TwistStamped>("command_ack", 10);
     map_sub_ = nh_.subscribe("map", 1, &NavNode::OnMap, this);
     const auto no_delay = ros::TransportHints().tcpNoDelay();
     scan_sub_ = nh_.subscribe("scan", 5, &NavNode::OnScan, this, no_delay);
@@ -159,6 +170,9 @@ class NavNode {
     sensor_nh.setCallbackQueue(&sensor_queue_);
     odom_sub_ = sensor_nh.subscribe("odom", 50, &NavNode::OnOdom, this, no_delay);
     bumper_sub_ = sensor_nh.subscribe("bumper", 20, &NavNode::OnBumper, this, no_delay);
+    if (hold_between_goals_) {
+      sim_reset_sub_ = nh_.subscribe("sim_reset", 10, &NavNode::OnSimReset, this);
+    }
     sensor_spinner_.start();
     server_.registerGoalCallback([this] { OnGoal(); });
     server_.registerPreemptCallback([this] { OnPreempt(); });
@@ -175,14 +189,39 @@ class NavNode {
 
  private:
   void OnMap(const nav_msgs::OccupancyGrid::ConstPtr& msg) {
-    const grid::GridMap map = ros_bridge::FromOccupancyGrid(*msg);
+    grid::GridMap map = ros_bridge::FromOccupancyGrid(*msg);
     std::lock_guard<std::mutex> lock(mutex_);
+    // explore_slam stamps map_load_time with its session's first scan.
+    if (result_s_ && msg->info.map_load_time.toSec() > *result_s_) session_map_pending_ = false;
+    if (control_on_scan_ && map_latency_s_ > 0.0) {
+      pending_maps_.emplace_back(msg->header.stamp, std::move(map));  // for OnScan
+      return;
+    }
+    ApplyMap(map, msg->header.stamp);
+  }
+
+  void ApplyMap(const grid::GridMap& map, const ros::Time& stamp) {
     navigator_->SetMap(map);
     const ros::Time now = ros::Time::now();
     if ((now - last_costmap_pub_).toSec() >= costmap_period_s_ || now < last_costmap_pub_) {
-      PublishCostmap(msg->header.stamp);
+      PublishCostmap(stamp);
       last_costmap_pub_ = now;
     }
+  }
+
+  /// Lockstep: the newest map stamped map_latency_s or more before the scan at stamp goes to
+  /// the costmap, as in the in-process backend, whenever it arrived (it comes on its own
+  /// connection, a cycle sooner or later with the machine's load). A map stamped after the
+  /// scan by more than a second is from before a clock restart and goes at once.
+  void ApplyDueMaps(const ros::Time& stamp) {
+    auto due = pending_maps_.end();
+    for (auto it = pending_maps_.begin(); it != pending_maps_.end(); ++it) {
+      const double t = it->first.toSec();
+      if (t <= stamp.toSec() - map_latency_s_ + 1e-9 || t > stamp.toSec() + 1.0) due = it;
+    }
+    if (due == pending_maps_.end()) return;
+    ApplyMap(due->second, due->first);
+    pending_maps_.erase(pending_maps_.begin(), std::next(due));
   }
 
   void OnScan(const sensor_msgs::LaserScan::ConstPtr& msg) {
@@ -191,6 +230,7 @@ class NavNode {
     // /scan arrive on separate connections, and a listener thread that falls behind (a busy
     // machine) would place the scan where the robot was steps ago.
     const ros::Time stamp = msg->header.stamp;
+    ApplyDueMaps(stamp);
     if (navigator_->options().use_scan_obstacles && navigator_->has_map()) {
       if (const auto laser = PoseAt(msg->header.frame_id, stamp)) {
         navigator_->SetScan(*laser, msg->ranges, msg->angle_min, msg->angle_increment,
@@ -198,9 +238,46 @@ class NavNode {
       }
     }
     if (control_on_scan_) ControlCycle(stamp);
-    std_msgs::Header ack;
-    ack.stamp = msg->header.stamp;
+    last_scan_s_ = stamp.toSec();
+    if (result_s_ && stamp.toSec() < *result_s_) result_s_.reset();  // the clock went back
+    if (pending_goal_ && (!result_s_ || stamp.toSec() > *result_s_ + hold_after_result_s_)) {
+      StartGoal(*pending_goal_, stamp);
+    }
+    // Holding sim time between goals: this scan's ack waits for the next goal (or a reset).
+    if (hold_between_goals_ && control_on_scan_ && result_s_ && !server_.isActive() &&
+        !session_map_pending_ && stamp.toSec() > *result_s_ + hold_after_result_s_) {
+      held_ack_ = stamp;
+      return;
+    }
+    Ack(stamp);
+  }
+
+  /// Lockstep: done with the scan at stamp, and the command in force after it. The simulator
+  /// takes its command from this message, not from /cmd_vel: on its own connection a command
+  /// can reach it after it has stepped on.
+  void Ack(const ros::Time& stamp) {
+    geometry_msgs::TwistStamped ack;
+    ack.header.stamp = stamp;
+    ack.twist = last_cmd_;
     ack_pub_.publish(ack);
+  }
+
+  /// Ends a hold between goals: the held scan is acked and sim time runs on.
+  void Release() {
+    result_s_.reset();
+    session_map_pending_ = false;
+    if (!held_ack_.isZero()) Ack(held_ack_);
+    held_ack_ = ros::Time();
+  }
+
+  /// A simulator reset starts an episode: sim time runs on until hold_after_result_s after it
+  /// (the decision node waits for the SLAM's first map of the episode), or until that map has
+  /// come if it is later, and then stands until the first goal.
+  void OnSimReset(const std_msgs::Header::ConstPtr& msg) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    Release();
+    result_s_ = msg->stamp.toSec();
+    session_map_pending_ = true;
   }
 
   void OnOdom(const nav_msgs::Odometry::ConstPtr& msg) {
@@ -265,41 +342,86 @@ class NavNode {
         return;
       }
     }
+    // Holding between goals, a goal that comes before the hold begins (the decision node is
+    // quicker than hold_after_result_s at an episode's start) waits for that scan, as the
+    // in-process backend stands that long whenever the decision comes.
+    if (hold_between_goals_ && control_on_scan_ && result_s_ &&
+        last_scan_s_ <= *result_s_ + hold_after_result_s_) {
+      pending_goal_ = pose;
+      return;
+    }
+    StartGoal(pose, ros::Time::now());
+  }
+
+  void StartGoal(const Pose2& pose, const ros::Time& now) {
     {
       std::lock_guard<std::mutex> sensors(sensor_mutex_);
       bumped_ = false;
     }
-    navigator_->SetGoal(pose, ros::Time::now().toSec());
+    navigator_->SetGoal(pose, now.toSec());
+    pending_goal_.reset();
+    Release();
   }
 
   void OnPreempt() {
     std::lock_guard<std::mutex> lock(mutex_);
+    pending_goal_.reset();
     navigator_->Cancel();
     Stop();
     server_.setPreempted(move_base_msgs::MoveBaseResult(), "preempted");
+    result_s_ = ros::Time::now().toSec();
   }
 
   void Abort(const std::string& reason) {
     Stop();
     ROS_INFO("explore_nav: goal aborted: %s", reason.c_str());
     server_.setAborted(move_base_msgs::MoveBaseResult(), reason);
+    result_s_ = ros::Time::now().toSec();
   }
 
-  void Stop() { cmd_pub_.publish(geometry_msgs::Twist()); }
+  void Stop() { PublishCommand(geometry_msgs::Twist()); }
+
+  void PublishCommand(const geometry_msgs::Twist& cmd) {
+    last_cmd_ = cmd;
+    cmd_pub_.publish(cmd);
+  }
 
   /// Pose of frame in the map frame and in *at the time it holds for: with stamp zero the
   /// latest; otherwise the frame in the odometry frame at stamp under the latest map -> odom
   /// correction (how a robot places a scan: its odometry then, its localisation now; nothing
   /// waits for the SLAM's answer to this very scan). In lockstep it waits up to tf_wait_s of
-  /// wall time for the odometry at stamp (sim time stands still meanwhile); otherwise, or after
-  /// that, it takes the latest (a robot whose odometry stalled must not stall the node).
-  /// nullopt when there is none.
+  /// wall time (sim time stands still meanwhile) for the map -> odom of stamp itself, the
+  /// SLAM's answer to this scan, as the in-process backend uses it (a SLAM that misses three
+  /// scans in a row is not waited for again); without it, for the odometry at stamp under the
+  /// latest correction; otherwise, or after that, it takes the latest (a robot whose odometry
+  /// stalled must not stall the node). nullopt when there is none.
   std::optional<Pose2> PoseAt(const std::string& frame, const ros::Time& stamp,
                               ros::Time* at = nullptr) {
     try {
       if (!stamp.isZero()) {
         const double wait_s = control_on_scan_ ? tf_wait_s_ : 0.0;
         const ros::WallTime deadline = ros::WallTime::now() + ros::WallDuration(wait_s);
+        // Once a correction exists at all: before the SLAM's first scan there is nothing to
+        // wait for.
+        bool exact = control_on_scan_ && exact_misses_ < kMaxExactMisses &&
+                     tf_buffer_.canTransform(map_frame_, odom_frame_, ros::Time(0));
+        while (exact) {
+          if (tf_buffer_.canTransform(map_frame_, frame, stamp)) {
+            exact_misses_ = 0;
+            if (at != nullptr) *at = stamp;
+            return PoseOf(tf_buffer_.lookupTransform(map_frame_, frame, stamp));
+          }
+          if (ros::WallTime::now() >= deadline || !ros::ok()) {
+            if (++exact_misses_ == kMaxExactMisses) {
+              ROS_WARN("explore_nav: no %s -> %s at the scans' stamps %d times running: the "
+                       "SLAM does not answer every scan; from now on the latest correction",
+                       map_frame_.c_str(), odom_frame_.c_str(), kMaxExactMisses);
+            }
+            exact = false;
+          } else {
+            ros::WallDuration(0.0005).sleep();
+          }
+        }
         for (;;) {
           if (tf_buffer_.canTransform(map_frame_, ros::Time(0), frame, stamp, odom_frame_)) {
             if (at != nullptr) *at = stamp;
@@ -353,6 +475,7 @@ class NavNode {
       case nav::GoalState::kSucceeded:
         Stop();
         server_.setSucceeded(move_base_msgs::MoveBaseResult(), r.message);
+        result_s_ = now.toSec();
         return;
       case nav::GoalState::kAborted:
         Abort(r.message);
@@ -371,7 +494,7 @@ class NavNode {
     cmd.linear.x = r.cmd.vx;
     cmd.linear.y = r.cmd.vy;
     cmd.angular.z = r.cmd.wz;
-    cmd_pub_.publish(cmd);
+    PublishCommand(cmd);
     std::vector<Eigen::Vector2d> band;
     for (const Pose2& p : navigator_->band().poses) band.emplace_back(p.x, p.y);
     PublishPath(local_plan_pub_, band, now);
@@ -413,7 +536,7 @@ class NavNode {
   std::unique_ptr<nav::Navigator> navigator_;
   ros::Publisher cmd_pub_, global_plan_pub_, local_plan_pub_, costmap_pub_, ack_pub_;
   ros::CallbackQueue sensor_queue_;  // before the subscribers that use it
-  ros::Subscriber map_sub_, scan_sub_, odom_sub_, bumper_sub_;
+  ros::Subscriber sim_reset_sub_, map_sub_, scan_sub_, odom_sub_, bumper_sub_;
   ros::Timer timer_;
   std::mutex sensor_mutex_;  // odometry and bumpers; taken after mutex_, never before
   std::condition_variable sensor_cv_;
@@ -422,6 +545,22 @@ class NavNode {
   ros::Time bumper_stamp_;  // of the latest /bumper message; zero before any
   ros::Time last_costmap_pub_;
   double controller_hz_ = 10.0, costmap_period_s_ = 1.0, tf_wait_s_ = 0.5;
+  // Lockstep waits for the SLAM's map -> odom of each scan until it misses this often in a row.
+  static constexpr int kMaxExactMisses = 3;
+  int exact_misses_ = 0;
+  // Holding sim time between goals (lockstep, goals from a program): a goal's end, sim s, and
+  // the scan whose ack waits for the next goal.
+  bool hold_between_goals_ = false;
+  double hold_after_result_s_ = 1.5;
+  std::optional<double> result_s_;
+  bool session_map_pending_ = false;  // after a reset, until the new SLAM session's first map
+  geometry_msgs::Twist last_cmd_;  // the latest on /cmd_vel
+  std::optional<Pose2> pending_goal_;  // accepted, started at the scan the hold would begin
+  double last_scan_s_ = 0.0;
+  ros::Time held_ack_;
+  // Lockstep: maps received and not yet due (see ApplyDueMaps), oldest first.
+  double map_latency_s_ = 0.25;
+  std::deque<std::pair<ros::Time, grid::GridMap>> pending_maps_;
   bool control_on_scan_ = false;
   std::string map_frame_ = "map", base_frame_ = "base_link", odom_frame_ = "odom";
   ros::AsyncSpinner sensor_spinner_;  // last: it stops before what its callbacks use goes

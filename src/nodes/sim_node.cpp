@@ -5,12 +5,14 @@
 #include <explore/Odometer.h>
 #include <explore/ResetSim.h>
 #include <geometry_msgs/Twist.h>
+#include <geometry_msgs/TwistStamped.h>
 #include <nav_msgs/OccupancyGrid.h>
 #include <nav_msgs/Odometry.h>
 #include <ros/ros.h>
 #include <rosgraph_msgs/Clock.h>
 #include <sensor_msgs/LaserScan.h>
 #include <std_msgs/Header.h>
+#include <std_srvs/Empty.h>
 #include <tf2_ros/transform_broadcaster.h>
 
 #include <chrono>
@@ -98,6 +100,9 @@ class SimNode {
     }
     std::vector<std::string> ack_topics;
     r.Read("lockstep_ack_topics", &ack_topics);
+    r.Read("reset_services", &reset_services_);
+    std::string command_topic;
+    r.Read("lockstep_command_topic", &command_topic);
     const sim::SimulatorOptions options = ReadOptions(nh_, r);
     r.RequireAllUsed("config/sim.yaml");
 
@@ -113,11 +118,11 @@ class SimNode {
     truth_pub_ = nh_.advertise<nav_msgs::Odometry>("ground_truth", 100);
     bumper_pub_ = nh_.advertise<explore::Bumper>("bumper", 100);
     odometer_pub_ = pnh_.advertise<explore::Odometer>("odometer", 100);
+    reset_pub_ = pnh_.advertise<std_msgs::Header>("reset", 10);
     if (fake_localization_) {
       map_pub_ = nh_.advertise<nav_msgs::OccupancyGrid>("map", 1, true);
       PublishWorldMap();
     }
-    cmd_sub_ = nh_.subscribe("cmd_vel", 10, &SimNode::OnCmdVel, this);
     for (const std::string& topic : ack_topics) {
       acks_[topic] = -1.0;
       ack_subs_.push_back(nh_.subscribe<std_msgs::Header>(
@@ -126,6 +131,22 @@ class SimNode {
             acks_[topic] = std::max(acks_[topic], h->stamp.toSec());
             ack_cv_.notify_all();
           }));
+    }
+    if (!command_topic.empty()) {
+      // An ack that carries the command: set before the acker's scan is released, so the
+      // steps after it use it whatever the connections' timing; /cmd_vel is then not read.
+      acks_[command_topic] = -1.0;
+      ack_subs_.push_back(nh_.subscribe<geometry_msgs::TwistStamped>(
+          command_topic, 10,
+          [this, command_topic](const geometry_msgs::TwistStamped::ConstPtr& m) {
+            SetCommand(m->twist);
+            std::lock_guard<std::mutex> lock(ack_mutex_);
+            acks_[command_topic] = std::max(acks_[command_topic], m->header.stamp.toSec());
+            ack_cv_.notify_all();
+          },
+          ros::VoidConstPtr(), ros::TransportHints().tcpNoDelay()));
+    } else {
+      cmd_sub_ = nh_.subscribe("cmd_vel", 10, &SimNode::OnCmdVel, this);
     }
     reset_srv_ = pnh_.advertiseService("reset", &SimNode::OnReset, this);
     load_srv_ = pnh_.advertiseService("load_world", &SimNode::OnLoadWorld, this);
@@ -252,10 +273,12 @@ class SimNode {
     scan_pub_.publish(msg);
   }
 
-  // Lockstep: hold simulated time until every ack topic has processed the scan at `stamp`.
+  // Lockstep: hold simulated time until every ack topic has processed the scan at `stamp`, or
+  // a reset or world load (an acker holding time between goals lets it go on ~reset).
   void WaitForAcks(double stamp) {
     if (real_time_factor_ > 0.0 || acks_.empty()) return;
     std::unique_lock<std::mutex> lock(ack_mutex_);
+    const int64_t epoch = ack_epoch_;
     const auto deadline =
         std::chrono::steady_clock::now() + std::chrono::duration<double>(ack_timeout_s_);
     auto all_acked = [&] {
@@ -264,7 +287,7 @@ class SimNode {
       }
       return true;
     };
-    while (ros::ok() && !all_acked()) {
+    while (ros::ok() && !all_acked() && ack_epoch_ == epoch) {
       if (ack_cv_.wait_until(lock, deadline) == std::cv_status::timeout) {
         for (const auto& [topic, t] : acks_) {
           if (t < stamp - 1e-9) {
@@ -277,13 +300,25 @@ class SimNode {
     }
   }
 
-  void OnCmdVel(const geometry_msgs::Twist::ConstPtr& msg) {
-    if (!std::isfinite(msg->linear.x) || !std::isfinite(msg->linear.y) ||
-        !std::isfinite(msg->angular.z)) {
-      ROS_WARN_THROTTLE(5.0, "explore_sim: non-finite cmd_vel ignored; stopping");
+  void OnCmdVel(const geometry_msgs::Twist::ConstPtr& msg) { SetCommand(*msg); }
+
+  void SetCommand(const geometry_msgs::Twist& cmd) {
+    if (!std::isfinite(cmd.linear.x) || !std::isfinite(cmd.linear.y) ||
+        !std::isfinite(cmd.angular.z)) {
+      ROS_WARN_THROTTLE(5.0, "explore_sim: non-finite command ignored; stopping");
     }
     std::lock_guard<std::mutex> lock(sim_mutex_);
-    sim_->SetCommand({msg->linear.x, msg->linear.y, msg->angular.z});
+    sim_->SetCommand({cmd.linear.x, cmd.linear.y, cmd.angular.z});
+  }
+
+  // ~reset after a reset or world load (stamped with the sim time), and the lockstep wait ends.
+  void AnnounceReset() {
+    std_msgs::Header h;
+    h.stamp = ros::Time(sim_->time_s());
+    reset_pub_.publish(h);
+    std::lock_guard<std::mutex> lock(ack_mutex_);
+    ++ack_epoch_;
+    ack_cv_.notify_all();
   }
 
   bool OnReset(explore::ResetSim::Request& req, explore::ResetSim::Response& res) {
@@ -303,6 +338,14 @@ class SimNode {
       res.message = "reset";
       ++reset_epoch_;
       PublishOdometry(ros::Time(sim_->time_s()));
+      // Within the reset, while the loop waits on sim_mutex_: no scan comes in between.
+      for (const std::string& name : reset_services_) {
+        std_srvs::Empty call;
+        if (!ros::service::call(name, call)) {
+          ROS_WARN("explore_sim: reset: calling %s failed", name.c_str());
+        }
+      }
+      AnnounceReset();
     } catch (const std::exception& e) {
       res.success = false;
       res.message = e.what();
@@ -317,6 +360,7 @@ class SimNode {
       sim_->LoadWorld(std::move(world));
       ++reset_epoch_;
       if (fake_localization_) PublishWorldMap();
+      AnnounceReset();
       res.success = true;
       res.message = "loaded " + sim_->world().yaml_path;
     } catch (const std::exception& e) {
@@ -331,7 +375,7 @@ class SimNode {
   std::unique_ptr<sim::Simulator> sim_;
   std::mutex sim_mutex_;
   ros::Publisher clock_pub_, scan_pub_, odom_pub_, truth_pub_, bumper_pub_, map_pub_;
-  ros::Publisher odometer_pub_;
+  ros::Publisher odometer_pub_, reset_pub_;
   ros::Subscriber cmd_sub_;
   std::vector<ros::Subscriber> ack_subs_;
   ros::ServiceServer reset_srv_, load_srv_;
@@ -339,6 +383,8 @@ class SimNode {
   std::mutex ack_mutex_;
   std::condition_variable ack_cv_;
   std::map<std::string, double> acks_;
+  int64_t ack_epoch_ = 0;  // resets and world loads, under ack_mutex_
+  std::vector<std::string> reset_services_;
   double real_time_factor_ = 0.0;
   double odom_rate_hz_ = 40.0;
   double ack_timeout_s_ = 5.0;

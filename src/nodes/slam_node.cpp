@@ -169,7 +169,10 @@ class SlamNode {
       ROS_WARN("explore_slam: time moved back %.3f s (a reset or a replayed bag): starting over",
                (last_stamp_ - stamp).toSec());
       ResetLocked();
+      reset_at_ = ros::Time();
     }
+    // A scan from before a ~reset call (still queued then) belongs to the old session.
+    if (stamp <= reset_at_) return;
     if (!has_sensor_pose_) {
       try {
         const auto tf = tf_buffer_.lookupTransform(base_frame_, msg.header.frame_id, stamp);
@@ -285,6 +288,7 @@ class SlamNode {
   bool OnReset(std_srvs::Empty::Request&, std_srvs::Empty::Response&) {
     std::lock_guard<std::mutex> lock(mutex_);
     ResetLocked();
+    reset_at_ = ros::Time::now();
     ROS_INFO("explore_slam: reset");
     return true;
   }
@@ -300,6 +304,7 @@ class SlamNode {
   message_filters::Subscriber<sensor_msgs::LaserScan> scan_sub_;
   std::unique_ptr<tf2_ros::MessageFilter<sensor_msgs::LaserScan>> scan_filter_;
   ros::ServiceServer reset_srv_;
+  ros::Time reset_at_;  // ROS time of the last ~reset call
   ros::Timer tf_timer_;
   double map_update_interval_s_ = 1.0;
   double map_resolution_m_ = 0.05;

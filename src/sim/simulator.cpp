@@ -140,6 +140,9 @@ Pose2 Simulator::Reset(StartMode mode, const Pose2& pose, int64_t seed) {
     throw ResetError(msg.str());
   }
   true_pose_ = start;
+  // Scans come every steps_per_scan_ ticks from here, whenever the reset falls: an episode
+  // does not depend on how long the simulator ran before it.
+  reset_tick_ = tick_;
   odom_pose_ = Pose2{};
   velocity_ = Twist2{};
   cmd_ = Twist2{};
@@ -206,7 +209,7 @@ void Simulator::IntegrateMotion() {
 bool Simulator::Step() {
   ++tick_;
   IntegrateMotion();
-  if (tick_ % steps_per_scan_ != 0) return false;
+  if ((tick_ - reset_tick_) % steps_per_scan_ != 0) return false;
   TakeScan(&scan_);
   return true;
 }

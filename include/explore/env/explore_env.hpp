@@ -5,10 +5,12 @@
 //  - physics at the simulator's rate, a scan every 1 / lidar rate;
 //  - each scan goes to the SLAM, then (as explore_nav with control_on_scan) one control cycle
 //    with the pose map -> base_link = SLAM map -> odom composed with the odometry;
-//  - the map is rebuilt after new keyframes at most every map_update_interval_s (explore_slam);
+//  - the map is rebuilt after new keyframes at most every map_update_interval_s (explore_slam)
+//    and reaches the navigator map_latency_s later (explore_nav in lockstep);
 //  - a goal ends as move_base's does (reached, or aborted: no_path, collision, stuck,
-//    timed_out), or after goal_timeout_s (the decision node cancels it); then, as the decision
-//    node waits for /map, the robot stands until a newer map or map_wait_s.
+//    timed_out), or after goal_timeout_s (the decision node cancels it); then the robot stands
+//    for map_wait_s, as explore_nav holds sim time between goals (hold_between_goals), and the
+//    goal is scored on the first map within it, as the decision node picks it.
 // Deterministic for a seed: no threads, and no wall-clock budgets (see WithRobot).
 
 #include <Eigen/Core>
@@ -32,7 +34,10 @@ struct ExploreEnvOptions {
   double map_update_interval_s = 1.0;  ///< explore_slam's map period after new keyframes, s
   double map_resolution_m = 0.05;      ///< explore_slam's /map cell, m
   double goal_timeout_s = 120.0;   ///< the decision node cancels a goal after this, sim s
-  double map_wait_s = 1.5;         ///< after a goal, wait this long for a newer map, sim s
+  double map_wait_s = 1.5;         ///< after a goal, stand this long (a newer map scores it), sim s
+  /// A map reaches the navigator at the first scan this long after it was built, as
+  /// explore_nav in lockstep applies /map (nav.yaml map_latency_s), sim s.
+  double map_latency_s = 0.25;
 };
 
 /// How one goal went, as the decision node sees it.
@@ -72,8 +77,10 @@ class ExploreEnv {
   /// Drives to goal (map frame: x, y in metres, yaw in radians) until the goal ends.
   NavOutcome Navigate(const Pose2& goal);
 
-  /// The latest map (as /map), the robot pose map -> base_link, and the sim time.
-  const grid::GridMap& map() const { return map_; }
+  /// The map the decision node observes (after Reset the first; after Navigate the one that
+  /// scores the goal: the first within map_wait_s after its result, else the latest before),
+  /// the robot pose map -> base_link, and the sim time.
+  const grid::GridMap& map() const { return observed_map_; }
   Pose2 pose() const;
   double time_s() const { return sim_.time_s(); }
 
@@ -92,7 +99,12 @@ class ExploreEnv {
   sim::Simulator sim_;
   slam::Slam slam_;
   nav::Navigator navigator_;
-  grid::GridMap map_;
+  grid::GridMap map_;           // the latest, as /map and the navigator's
+  grid::GridMap observed_map_;  // see map()
+  grid::GridMap nav_map_;       // built, not yet the navigator's (map_latency_s)
+  double nav_map_s_ = 0.0;
+  bool nav_map_pending_ = false;
+  int64_t observed_seq_ = 0;    // map_seq_ of observed_map_
   bool has_map_ = false, dirty_ = false;
   double last_map_s_ = 0.0;
   int64_t map_seq_ = 0;

@@ -66,6 +66,11 @@ Twist2 EscapeCommand(const Pose2& robot, const teb::DistanceField& field, double
 /// the hull, corners included) and the costmap's inscribed radius (the circles' radius).
 void ApplyFootprint(const sim::FootprintOptions& footprint, NavigatorOptions* options);
 
+/// Turns the planners' wall-clock budgets off (A* and TEB stop on their iteration limits), for
+/// results that do not depend on the machine's load: where sim time waits for the controller
+/// (the in-process backend, explore_nav in lockstep), a budget protects nothing.
+void WithoutWallClockBudgets(NavigatorOptions* options);
+
 /// Endpoints of a scan's valid returns in the map frame, metres: finite ranges within
 /// [range_min_m, range_max_m]. laser: the laser's pose in the map frame.
 std::vector<Eigen::Vector2d> ScanEndpoints(const Pose2& laser, const std::vector<float>& ranges_m,

@@ -137,6 +137,7 @@ class Simulator {
   double dt_ = 0.0;
   int steps_per_scan_ = 1;
   int64_t tick_ = 0;
+  int64_t reset_tick_ = 0;  // tick of the last reset; scans fall a whole number of periods on
   double last_cmd_time_s_ = -1e9;
   Twist2 cmd_;
   Twist2 velocity_;

@@ -170,6 +170,7 @@ class RosBackend:
         deadline = time.monotonic() + p["startup_timeout_s"]
         self._wait_for_server()
         self.sim_reset = self.slam_reset = None
+        self.sim_resets_slam = False
         if p["reset_services"]:
             from std_srvs.srv import Empty
 
@@ -181,6 +182,11 @@ class RosBackend:
                 except rospy.ROSException as e:
                     raise RuntimeError(f"service {name} did not come up: {e}") from e
             self.sim_reset = rospy.ServiceProxy("/explore_sim/reset", ResetSim)
+            # A simulator that resets the SLAM within its own reset (sim_nav.launch) starts the
+            # new session exactly with the episode; a second reset from here would race it.
+            self.sim_resets_slam = "/explore_slam/reset" in rospy.get_param(
+                "/explore_sim/reset_services", []
+            )
             self.slam_reset = rospy.ServiceProxy("/explore_slam/reset", Empty)
 
     @staticmethod
@@ -260,21 +266,22 @@ class RosBackend:
 
         if self.sim_reset is None:  # a robot: the episode starts where it stands
             return self._observe()
-        res = self.sim_reset(mode=self.p["start_mode"], pose=Pose2D(), seed=self._seed)
-        self._seed = -1  # the seed applies once, at the first reset
-        if not res.success:
-            raise RuntimeError(f"/explore_sim/reset failed: {res.message}")
-        self.start_xy = (res.pose.x, res.pose.y)
         with self.lock:
             old = self.maps[-1].info.map_load_time if self.maps else None
         if old is None:
             # No map seen yet: still only a session that starts after this reset, not one that
             # was mapping the world before it (the first episode's map, L and rho in parity).
             old = rospy.Time(0, max(0, rospy.Time.now().to_nsec() - 1))
+        res = self.sim_reset(mode=self.p["start_mode"], pose=Pose2D(), seed=self._seed)
+        self._seed = -1  # the seed applies once, at the first reset
+        if not res.success:
+            raise RuntimeError(f"/explore_sim/reset failed: {res.message}")
+        self.start_xy = (res.pose.x, res.pose.y)
         # A map of the new SLAM session: explore_slam stamps map_load_time with the session's
         # first scan. Reset again if none comes (a reset that raced a scan), before giving up.
         for attempt in range(3):
-            self.slam_reset()
+            if attempt > 0 or not self.sim_resets_slam:
+                self.slam_reset()
             try:
                 return self._observe(session_after=old, timeout_s=10.0 * (attempt + 1))
             except TimeoutError:

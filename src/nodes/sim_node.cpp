@@ -138,16 +138,21 @@ class SimNode {
       acks_[command_topic] = -1.0;
       ack_subs_.push_back(nh_.subscribe<geometry_msgs::TwistStamped>(
           command_topic, 10,
-          [this, command_topic](const geometry_msgs::TwistStamped::ConstPtr& m) {
-            SetCommand(m->twist);
+          [this, command_topic](
+              const ros::MessageEvent<geometry_msgs::TwistStamped const>& event) {
+            const geometry_msgs::TwistStamped& m = *event.getMessage();
+            {
+              std::lock_guard<std::mutex> lock(sim_mutex_);
+              command_node_ = event.getPublisherName();
+            }
+            SetCommand(m.twist);
             std::lock_guard<std::mutex> lock(ack_mutex_);
-            acks_[command_topic] = std::max(acks_[command_topic], m->header.stamp.toSec());
+            acks_[command_topic] = std::max(acks_[command_topic], m.header.stamp.toSec());
             ack_cv_.notify_all();
           },
           ros::VoidConstPtr(), ros::TransportHints().tcpNoDelay()));
-    } else {
-      cmd_sub_ = nh_.subscribe("cmd_vel", 10, &SimNode::OnCmdVel, this);
     }
+    cmd_sub_ = nh_.subscribe("cmd_vel", 10, &SimNode::OnCmdVel, this);
     reset_srv_ = pnh_.advertiseService("reset", &SimNode::OnReset, this);
     load_srv_ = pnh_.advertiseService("load_world", &SimNode::OnLoadWorld, this);
     ROS_INFO("explore_sim: world %s, %d boxes, %s, lidar %d beams at %.1f Hz",
@@ -300,7 +305,15 @@ class SimNode {
     }
   }
 
-  void OnCmdVel(const geometry_msgs::Twist::ConstPtr& msg) { SetCommand(*msg); }
+  // A node that sends its commands with its acks (lockstep_command_topic) is not heard here:
+  // its /cmd_vel can arrive after the simulator stepped on with a newer one.
+  void OnCmdVel(const ros::MessageEvent<geometry_msgs::Twist const>& event) {
+    {
+      std::lock_guard<std::mutex> lock(sim_mutex_);
+      if (event.getPublisherName() == command_node_) return;
+    }
+    SetCommand(*event.getMessage());
+  }
 
   void SetCommand(const geometry_msgs::Twist& cmd) {
     if (!std::isfinite(cmd.linear.x) || !std::isfinite(cmd.linear.y) ||
@@ -385,6 +398,7 @@ class SimNode {
   std::map<std::string, double> acks_;
   int64_t ack_epoch_ = 0;  // resets and world loads, under ack_mutex_
   std::vector<std::string> reset_services_;
+  std::string command_node_;  // publisher of lockstep_command_topic, under sim_mutex_
   double real_time_factor_ = 0.0;
   double odom_rate_hz_ = 40.0;
   double ack_timeout_s_ = 5.0;

@@ -369,7 +369,8 @@ class NavNode {
     navigator_->Cancel();
     Stop();
     server_.setPreempted(move_base_msgs::MoveBaseResult(), "preempted");
-    result_s_ = ros::Time::now().toSec();
+    // A cancel ends the goal; a new goal that preempts it starts at once (OnGoal follows).
+    if (!server_.isNewGoalAvailable()) result_s_ = ros::Time::now().toSec();
   }
 
   void Abort(const std::string& reason) {
@@ -387,10 +388,11 @@ class NavNode {
   }
 
   /// Pose of frame in the map frame and in *at the time it holds for: with stamp zero the
-  /// latest; otherwise the frame in the odometry frame at stamp under the latest map -> odom
-  /// correction (how a robot places a scan: its odometry then, its localisation now; nothing
-  /// waits for the SLAM's answer to this very scan). In lockstep it waits up to tf_wait_s of
-  /// wall time (sim time stands still meanwhile) for the map -> odom of stamp itself, the
+  /// latest; otherwise, with the timer, the frame in the odometry frame at stamp under the
+  /// latest map -> odom correction (how a robot places a scan: its odometry then, its
+  /// localisation now; nothing waits for the SLAM's answer to this very scan). In lockstep it
+  /// waits up to tf_wait_s of wall time (sim time stands still meanwhile) for the map -> odom
+  /// of stamp itself, the
   /// SLAM's answer to this scan, as the in-process backend uses it (a SLAM that misses three
   /// scans in a row is not waited for again); without it, for the odometry at stamp under the
   /// latest correction; otherwise, or after that, it takes the latest (a robot whose odometry

@@ -4,9 +4,9 @@
 # costmap's inscribed radius is that radius, clearance measured to an obstacle cell's near edge, so
 # the global planner crosses only cells the local planner drives with the robot along the path.
 controller_frequency_hz: 10.0  # control cycles per second of ROS time (thesis: 10) (0, inf)
-control_on_scan: false     # lockstep: one control cycle per /scan instead of the timer, acked on ~scan_ack
+control_on_scan: false     # lockstep: one control cycle per /scan instead of the timer, acked (with the command) on ~command_ack
 tf_wait_s: 0.5             # lockstep: wait this long (wall time) for the odometry (tf and /odom) and bumpers at a scan's stamp, then take the latest (otherwise the latest at once when the stamp's is not there yet) [s] [0, inf)
-hold_between_goals: false  # lockstep, goals from a program (train.launch): sim time stands still from hold_after_result_s after a goal's result until the next goal or a simulator reset (~sim_reset), as the in-process backend steps, so it does not run on while the decision node thinks; off for goals from rviz or tools that wait in sim time between goals
+hold_between_goals: false  # lockstep, goals from a program (train.launch): sim time stands still from hold_after_result_s after a goal's result until the next goal or a simulator reset (topic sim_reset), as the in-process backend steps, so it does not run on while the decision node thinks; off for goals from rviz or tools that wait in sim time between goals
 hold_after_result_s: 1.5   # ... after this much sim time: the decision node's map_wait_s, within which the map that scores the goal comes [s] [0, inf)
 map_latency_s: 0.25        # lockstep: a /map reaches the costmap at the first scan this long after its stamp (the in-process backend does the same), not whenever its message happens to arrive [s] [0, inf)
 replan_period_s: 1.0       # global replanning period while a goal is active [s] (0, inf)

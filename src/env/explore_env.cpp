@@ -33,7 +33,6 @@ Pose2 ExploreEnv::Reset(sim::StartMode mode, const Pose2& pose, int64_t seed) {
   const double t_reset = sim_.time_s();
   while (!has_map_) Step();
   observed_map_ = map_;
-  observed_seq_ = map_seq_;
   for (bool past = false; !past;) {
     past = Step() && sim_.last_scan().stamp_s > t_reset + options_.map_wait_s;
   }
@@ -71,8 +70,6 @@ void ExploreEnv::OnScan() {
   if (dirty_ && (!has_map_ || now - last_map_s_ >= options_.map_update_interval_s)) {
     ScopedTimer timer(&stats_.map_s);
     map_ = slam_.BuildMap(options_.map_resolution_m);
-    nav_map_ = map_;
-    nav_map_s_ = now;
     nav_map_pending_ = true;
     has_map_ = true;
     dirty_ = false;
@@ -80,8 +77,8 @@ void ExploreEnv::OnScan() {
     ++map_seq_;
     ++stats_.maps;
   }
-  if (nav_map_pending_ && now >= nav_map_s_ + options_.map_latency_s - 1e-9) {
-    navigator_.SetMap(nav_map_);
+  if (nav_map_pending_ && now >= last_map_s_ + options_.map_latency_s - 1e-9) {
+    navigator_.SetMap(map_);
     nav_map_pending_ = false;
   }
   const Pose2 robot = pose();
@@ -129,7 +126,6 @@ NavOutcome ExploreEnv::Navigate(const Pose2& goal) {
   sim_.SetCommand(Twist2{});
   NavOutcome out = std::move(outcome_);
   observed_map_ = map_;  // the latest before the result, unless a newer one comes in time
-  observed_seq_ = map_seq_;
   out.duration_s = sim_.time_s() - t0;
   if (timed_out) {
     out.status = "failed";
@@ -147,11 +143,11 @@ NavOutcome ExploreEnv::Navigate(const Pose2& goal) {
   // the robot stands until the first scan after that window, when the next goal may start.
   const int64_t seq = map_seq_;
   const double t_end = sim_.time_s();
-  for (;;) {
+  for (bool scored = false;;) {
     const bool scanned = Step();
-    if (map_seq_ != seq && observed_seq_ == seq && last_map_s_ <= t_end + options_.map_wait_s) {
+    if (!scored && map_seq_ != seq && last_map_s_ <= t_end + options_.map_wait_s) {
       observed_map_ = map_;
-      observed_seq_ = map_seq_;
+      scored = true;
     }
     if (scanned && sim_.last_scan().stamp_s > t_end + options_.map_wait_s) break;
   }

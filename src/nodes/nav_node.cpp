@@ -403,35 +403,35 @@ class NavNode {
       if (!stamp.isZero()) {
         const double wait_s = control_on_scan_ ? tf_wait_s_ : 0.0;
         const ros::WallTime deadline = ros::WallTime::now() + ros::WallDuration(wait_s);
+        // Polls ready() until the deadline (sim time stands still meanwhile).
+        auto arrives = [&](auto ready) {
+          for (;;) {
+            if (ready()) return true;
+            if (ros::WallTime::now() >= deadline || !ros::ok()) return false;
+            ros::WallDuration(0.0005).sleep();
+          }
+        };
         // Once a correction exists at all: before the SLAM's first scan there is nothing to
         // wait for.
-        bool exact = control_on_scan_ && exact_misses_ < kMaxExactMisses &&
-                     tf_buffer_.canTransform(map_frame_, odom_frame_, ros::Time(0));
-        while (exact) {
-          if (tf_buffer_.canTransform(map_frame_, frame, stamp)) {
+        if (control_on_scan_ && exact_misses_ < kMaxExactMisses &&
+            tf_buffer_.canTransform(map_frame_, odom_frame_, ros::Time(0))) {
+          if (arrives([&] { return tf_buffer_.canTransform(map_frame_, frame, stamp); })) {
             exact_misses_ = 0;
             if (at != nullptr) *at = stamp;
             return PoseOf(tf_buffer_.lookupTransform(map_frame_, frame, stamp));
           }
-          if (ros::WallTime::now() >= deadline || !ros::ok()) {
-            if (++exact_misses_ == kMaxExactMisses) {
-              ROS_WARN("explore_nav: no %s -> %s at the scans' stamps %d times running: the "
-                       "SLAM does not answer every scan; from now on the latest correction",
-                       map_frame_.c_str(), odom_frame_.c_str(), kMaxExactMisses);
-            }
-            exact = false;
-          } else {
-            ros::WallDuration(0.0005).sleep();
+          if (++exact_misses_ == kMaxExactMisses) {
+            ROS_WARN("explore_nav: no %s -> %s at the scans' stamps %d times running: the "
+                     "SLAM does not answer every scan; from now on the latest correction",
+                     map_frame_.c_str(), odom_frame_.c_str(), kMaxExactMisses);
           }
         }
-        for (;;) {
-          if (tf_buffer_.canTransform(map_frame_, ros::Time(0), frame, stamp, odom_frame_)) {
-            if (at != nullptr) *at = stamp;
-            return PoseOf(tf_buffer_.lookupTransform(map_frame_, ros::Time(0), frame, stamp,
-                                                     odom_frame_));
-          }
-          if (ros::WallTime::now() >= deadline || !ros::ok()) break;
-          ros::WallDuration(0.0005).sleep();
+        if (arrives([&] {
+              return tf_buffer_.canTransform(map_frame_, ros::Time(0), frame, stamp, odom_frame_);
+            })) {
+          if (at != nullptr) *at = stamp;
+          return PoseOf(tf_buffer_.lookupTransform(map_frame_, ros::Time(0), frame, stamp,
+                                                   odom_frame_));
         }
         if (wait_s > 0.0) {
           ROS_WARN_THROTTLE(5.0, "explore_nav: no %s -> %s at %.3f s after %.2f s: the latest",

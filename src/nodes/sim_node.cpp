@@ -126,15 +126,13 @@ class SimNode {
     for (const std::string& topic : ack_topics) {
       acks_[topic] = -1.0;
       ack_subs_.push_back(nh_.subscribe<std_msgs::Header>(
-          topic, 10, [this, topic](const std_msgs::Header::ConstPtr& h) {
-            std::lock_guard<std::mutex> lock(ack_mutex_);
-            acks_[topic] = std::max(acks_[topic], h->stamp.toSec());
-            ack_cv_.notify_all();
-          }));
+          topic, 10,
+          [this, topic](const std_msgs::Header::ConstPtr& h) { RecordAck(topic, h->stamp); }));
     }
     if (!command_topic.empty()) {
       // An ack that carries the command: set before the acker's scan is released, so the
-      // steps after it use it whatever the connections' timing; /cmd_vel is then not read.
+      // steps after it use it whatever the connections' timing; that node's /cmd_vel is then
+      // not read.
       acks_[command_topic] = -1.0;
       ack_subs_.push_back(nh_.subscribe<geometry_msgs::TwistStamped>(
           command_topic, 10,
@@ -146,9 +144,7 @@ class SimNode {
               command_node_ = event.getPublisherName();
             }
             SetCommand(m.twist);
-            std::lock_guard<std::mutex> lock(ack_mutex_);
-            acks_[command_topic] = std::max(acks_[command_topic], m.header.stamp.toSec());
-            ack_cv_.notify_all();
+            RecordAck(command_topic, m.header.stamp);
           },
           ros::VoidConstPtr(), ros::TransportHints().tcpNoDelay()));
     }
@@ -278,12 +274,18 @@ class SimNode {
     scan_pub_.publish(msg);
   }
 
+  void RecordAck(const std::string& topic, const ros::Time& stamp) {
+    std::lock_guard<std::mutex> lock(ack_mutex_);
+    acks_[topic] = std::max(acks_[topic], stamp.toSec());
+    ack_cv_.notify_all();
+  }
+
   // Lockstep: hold simulated time until every ack topic has processed the scan at `stamp`, or
   // a reset or world load (an acker holding time between goals lets it go on ~reset).
   void WaitForAcks(double stamp) {
     if (real_time_factor_ > 0.0 || acks_.empty()) return;
     std::unique_lock<std::mutex> lock(ack_mutex_);
-    const int64_t epoch = ack_epoch_;
+    const int64_t epoch = reset_epoch_;
     const auto deadline =
         std::chrono::steady_clock::now() + std::chrono::duration<double>(ack_timeout_s_);
     auto all_acked = [&] {
@@ -292,7 +294,7 @@ class SimNode {
       }
       return true;
     };
-    while (ros::ok() && !all_acked() && ack_epoch_ == epoch) {
+    while (ros::ok() && !all_acked() && reset_epoch_ == epoch) {
       if (ack_cv_.wait_until(lock, deadline) == std::cv_status::timeout) {
         for (const auto& [topic, t] : acks_) {
           if (t < stamp - 1e-9) {
@@ -324,13 +326,14 @@ class SimNode {
     sim_->SetCommand({cmd.linear.x, cmd.linear.y, cmd.angular.z});
   }
 
-  // ~reset after a reset or world load (stamped with the sim time), and the lockstep wait ends.
+  // After a reset or world load, under sim_mutex_: the real-time pacing restarts, the lockstep
+  // wait ends, and ~reset says so (stamped with the sim time).
   void AnnounceReset() {
     std_msgs::Header h;
     h.stamp = ros::Time(sim_->time_s());
     reset_pub_.publish(h);
     std::lock_guard<std::mutex> lock(ack_mutex_);
-    ++ack_epoch_;
+    ++reset_epoch_;
     ack_cv_.notify_all();
   }
 
@@ -349,7 +352,6 @@ class SimNode {
       res.pose.theta = p.yaw;
       res.success = true;
       res.message = "reset";
-      ++reset_epoch_;
       PublishOdometry(ros::Time(sim_->time_s()));
       // Within the reset, while the loop waits on sim_mutex_: no scan comes in between.
       for (const std::string& name : reset_services_) {
@@ -371,7 +373,6 @@ class SimNode {
       grid::World world = grid::LoadWorld(req.path);
       std::lock_guard<std::mutex> lock(sim_mutex_);
       sim_->LoadWorld(std::move(world));
-      ++reset_epoch_;
       if (fake_localization_) PublishWorldMap();
       AnnounceReset();
       res.success = true;
@@ -396,7 +397,6 @@ class SimNode {
   std::mutex ack_mutex_;
   std::condition_variable ack_cv_;
   std::map<std::string, double> acks_;
-  int64_t ack_epoch_ = 0;  // resets and world loads, under ack_mutex_
   std::vector<std::string> reset_services_;
   std::string command_node_;  // publisher of lockstep_command_topic, under sim_mutex_
   double real_time_factor_ = 0.0;
@@ -404,6 +404,7 @@ class SimNode {
   double ack_timeout_s_ = 5.0;
   int min_scan_subscribers_ = 0;
   int odom_every_ = 2;
+  // Resets and world loads: written under sim_mutex_ and ack_mutex_, so either lock reads it.
   int64_t reset_epoch_ = 0, seen_epoch_ = 0;
   sim::StartMode start_mode_ = sim::StartMode::kWorldDefault;
   std::string world_frame_ = "world", odom_frame_ = "odom", base_frame_ = "base_link";

@@ -101,10 +101,7 @@ class ExploreEnv {
   nav::Navigator navigator_;
   grid::GridMap map_;           // the latest, as /map and the navigator's
   grid::GridMap observed_map_;  // see map()
-  grid::GridMap nav_map_;       // built, not yet the navigator's (map_latency_s)
-  double nav_map_s_ = 0.0;
-  bool nav_map_pending_ = false;
-  int64_t observed_seq_ = 0;    // map_seq_ of observed_map_
+  bool nav_map_pending_ = false;  // map_ is not yet the navigator's (map_latency_s)
   bool has_map_ = false, dirty_ = false;
   double last_map_s_ = 0.0;
   int64_t map_seq_ = 0;

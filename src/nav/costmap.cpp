@@ -2,38 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
-#include <limits>
 
 namespace explore::nav {
-namespace {
-
-constexpr double kFar = 1e20;  // "no obstacle" squared distance: finite so sums stay exact
-
-// Felzenszwalb-Huttenlocher 1D squared distance transform of f (n values) into d, using the
-// lower envelope of parabolas; v and z are scratch of n and n + 1 entries.
-void Edt1d(const double* f, int n, double* d, int* v, double* z) {
-  auto meet = [&](int q, int p) { return ((f[q] + q * q) - (f[p] + p * p)) / (2.0 * (q - p)); };
-  int k = 0;
-  v[0] = 0;
-  z[0] = -1e30;
-  z[1] = 1e30;
-  for (int q = 1; q < n; ++q) {
-    double s = meet(q, v[k]);
-    while (s <= z[k]) s = meet(q, v[--k]);
-    ++k;
-    v[k] = q;
-    z[k] = s;
-    z[k + 1] = 1e30;
-  }
-  k = 0;
-  for (int q = 0; q < n; ++q) {
-    while (z[k + 1] < q) ++k;
-    const double dq = q - v[k];
-    d[q] = dq * dq + f[v[k]];
-  }
-}
-
-}  // namespace
 
 Costmap::Costmap(CostmapOptions options) : options_(options) {}
 
@@ -198,29 +168,47 @@ int64_t Costmap::Reinflate(int x0, int y0, int x1, int y1) {
   const int ex0 = std::max(0, x0 - r), ey0 = std::max(0, y0 - r);
   const int ex1 = std::min(width_, x1 + r), ey1 = std::min(height_, y1 + r);
   const int ew = ex1 - ex0, eh = ey1 - ey0;
-  std::vector<double> sq(static_cast<size_t>(ew) * eh);
+  // Squared distances in whole cells, wanted only up to far_sq: everything farther maps to the
+  // tables' last entry. Capping every value at far_sq + 1 leaves the minima at or below far_sq
+  // exact, so the transform is two sweeps per column (distance to the nearest blocking cell)
+  // and, per row, a minimum over the |dx| <= max_dx offsets that can still beat the cap.
+  const int far_sq = static_cast<int>(distance_by_sq_.size()) - 1;
+  const int capped = far_sq + 1;
+  const int max_dx = static_cast<int>(std::floor(std::sqrt(static_cast<double>(far_sq))));
+  std::vector<int> sq(static_cast<size_t>(ew) * eh);
+  std::vector<int> run(ew);  // cells since the last blocking one in the column
   for (int y = 0; y < eh; ++y) {
+    const size_t row = static_cast<size_t>(y + ey0) * width_ + ex0;
+    int* out = &sq[static_cast<size_t>(y) * ew];
     for (int x = 0; x < ew; ++x) {
-      sq[static_cast<size_t>(y) * ew + x] =
-          Blocking(static_cast<size_t>(y + ey0) * width_ + x + ex0) ? 0.0 : kFar;
+      run[x] = Blocking(row + x) ? 0 : (y == 0 ? capped : std::min(run[x] + 1, capped));
+      out[x] = run[x];
     }
   }
-  const int n = std::max(ew, eh);
-  std::vector<double> f(n), d(n), z(n + 1);
-  std::vector<int> v(n);
-  for (int x = 0; x < ew; ++x) {  // columns
-    for (int y = 0; y < eh; ++y) f[y] = sq[static_cast<size_t>(y) * ew + x];
-    Edt1d(f.data(), eh, d.data(), v.data(), z.data());
-    for (int y = 0; y < eh; ++y) sq[static_cast<size_t>(y) * ew + x] = d[y];
+  std::fill(run.begin(), run.end(), capped);
+  for (int y = eh - 1; y >= 0; --y) {
+    int* out = &sq[static_cast<size_t>(y) * ew];
+    for (int x = 0; x < ew; ++x) {
+      run[x] = out[x] == 0 ? 0 : std::min(run[x] + 1, capped);
+      const int dist = std::min(out[x], run[x]);
+      out[x] = std::min(dist * dist, capped);
+    }
   }
-  for (int y = 0; y < eh; ++y) {  // rows
-    double* row = &sq[static_cast<size_t>(y) * ew];
-    std::copy(row, row + ew, f.begin());
-    Edt1d(f.data(), ew, d.data(), v.data(), z.data());
-    std::copy(d.begin(), d.begin() + ew, row);
+  std::vector<int> padded_row(ew + 2 * max_dx, capped), best(ew);
+  for (int y = 0; y < eh; ++y) {
+    int* out = &sq[static_cast<size_t>(y) * ew];
+    std::copy(out, out + ew, padded_row.begin() + max_dx);
+    std::copy(out, out + ew, best.begin());
+    for (int dx = 1; dx <= max_dx; ++dx) {
+      const int* left = padded_row.data() + max_dx - dx;
+      const int* right = padded_row.data() + max_dx + dx;
+      for (int x = 0; x < ew; ++x) {
+        best[x] = std::min(best[x], std::min(left[x], right[x]) + dx * dx);
+      }
+    }
+    std::copy(best.begin(), best.end(), out);
   }
   const int unknown_cost = std::clamp(options_.unknown_cost, 0, static_cast<int>(kMaxNonLethal));
-  const double far_sq = static_cast<double>(distance_by_sq_.size() - 1);
   // Cells whose traversability flips: only around them do the legal moves change.
   int fx0 = x1, fy0 = y1, fx1 = x0 - 1, fy1 = y0 - 1;
   for (int y = y0; y < y1; ++y) {

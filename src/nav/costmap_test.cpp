@@ -120,7 +120,7 @@ TEST(Costmap, MovesFollowTheCornerRule) {
   EXPECT_EQ(moves(2, 0), 0b00100110u);
 }
 
-TEST(Costmap, DistanceFieldIsExactEuclidean) {
+TEST(Costmap, DistanceFieldIsExactEuclideanUpToTheCap) {
   std::mt19937 rng(5);
   grid::GridMap m = EmptyMap(60, 50, 0.1);
   std::vector<std::pair<int, int>> obstacles;
@@ -129,15 +129,19 @@ TEST(Costmap, DistanceFieldIsExactEuclidean) {
     m.cells[y * 60 + x] = 100;
     obstacles.emplace_back(x, y);
   }
-  CostmapOptions o;
-  o.inflation_radius_m = 10.0;
-  Costmap c(o);
-  c.SetMap(m);
-  for (int y = 0; y < 50; ++y) {
-    for (int x = 0; x < 60; ++x) {
-      double best = 1e9;
-      for (auto [ox, oy] : obstacles) best = std::min(best, std::hypot(ox - x, oy - y) * 0.1);
-      ASSERT_NEAR(c.distance_m(x, y), std::min(best, 10.1), 1e-5) << x << "," << y;
+  // Distances are kept up to the inflation radius plus a cell: the whole map, and the robot's.
+  for (const double inflation_m : {10.0, 0.5}) {
+    CostmapOptions o;
+    o.inflation_radius_m = inflation_m;
+    Costmap c(o);
+    c.SetMap(m);
+    for (int y = 0; y < 50; ++y) {
+      for (int x = 0; x < 60; ++x) {
+        double best = 1e9;
+        for (auto [ox, oy] : obstacles) best = std::min(best, std::hypot(ox - x, oy - y) * 0.1);
+        ASSERT_NEAR(c.distance_m(x, y), std::min(best, inflation_m + 0.1), 1e-5)
+            << x << "," << y << " inflation " << inflation_m;
+      }
     }
   }
 }

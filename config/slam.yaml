@@ -93,6 +93,7 @@ tracking_matcher:                 # non-keyframe scans; uses the sequential matc
   fine_angle_step_rad: 0.00175    # [rad]
   num_coarse_candidates: 6        # as many as the sequential matcher: the keyframes' narrow-first match uses these, and with 3 the flat optima of long corridors drifted (maze: 0.071 m mean error over 6 x 40 decisions, 0.042 with 6) [-]
   refine: true
+  refine_point_spacing_m: 0.03    # the fit on one point per 3 cm cell: 10% off the core backend's wall time at 720 beams; Kümmerle errors Intel 0.0185 -> 0.0189 m, FR079 0.0413 -> 0.0418 m, MIT 0.0293 -> 0.0295 m (at 0.05: 0.0194 / 0.0415 / 0.0300) [m]
 
 pose_graph:
   max_iterations: 20              # Levenberg-Marquardt iterations per optimisation (warm started) [-]

@@ -14,7 +14,7 @@ set(EXPLORE_VENV_DIR "${CMAKE_CURRENT_SOURCE_DIR}/.venv" CACHE PATH "Python venv
 
 find_package(catkin REQUIRED COMPONENTS
   roscpp rospy std_msgs std_srvs geometry_msgs sensor_msgs nav_msgs rosgraph_msgs
-  tf2_ros visualization_msgs actionlib actionlib_msgs move_base_msgs message_filters
+  tf2_ros tf2_msgs visualization_msgs actionlib actionlib_msgs move_base_msgs
   message_generation)
 
 find_package(Eigen3 REQUIRED NO_MODULE)

@@ -17,7 +17,7 @@ JOBS ?= $(shell nproc)
 PY_MINOR := $(shell /usr/bin/python3 -c 'import sys; print(sys.version_info[1])' 2>/dev/null)
 
 APT_PACKAGES := catkin ros-base-dev python3-rospy python3-roslaunch rosbash python3-rosbag \
-  librosbag-dev libroscpp-dev libtf2-ros-dev python3-tf2-ros libnav-msgs-dev python3-nav-msgs \
+  librosbag-dev libroscpp-dev libtf2-ros-dev libtf2-msgs-dev python3-tf2-ros libnav-msgs-dev python3-nav-msgs \
   libsensor-msgs-dev python3-sensor-msgs python3-geometry-msgs ros-move-base-msgs \
   python3-actionlib libactionlib-dev libmove-base-msgs-dev python3-move-base-msgs \
   libactionlib-msgs-dev python3-actionlib-msgs python3-rostest rospack-tools ros-message-generation \

@@ -34,7 +34,7 @@
   <depend>actionlib</depend>
   <depend>actionlib_msgs</depend>
   <depend>move_base_msgs</depend>
-  <depend>message_filters</depend>
+  <depend>tf2_msgs</depend>
 
   <exec_depend>message_runtime</exec_depend>
   <exec_depend>robot_state_publisher</exec_depend>

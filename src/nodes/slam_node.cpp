@@ -1,19 +1,18 @@
 // explore_slam: the ROS bridge of the SLAM core (src/slam): /scan and tf odom->base_link in,
 // /map, tf map->odom, ~pose and ~graph out. All mapping lives in the core.
 #include <geometry_msgs/PoseStamped.h>
-#include <message_filters/subscriber.h>
 #include <nav_msgs/OccupancyGrid.h>
 #include <ros/ros.h>
 #include <sensor_msgs/LaserScan.h>
 #include <std_msgs/Header.h>
 #include <std_srvs/Empty.h>
+#include <tf2_msgs/TFMessage.h>
 #include <tf2_ros/buffer.h>
-#include <tf2_ros/message_filter.h>
 #include <tf2_ros/transform_broadcaster.h>
-#include <tf2_ros/transform_listener.h>
 #include <visualization_msgs/MarkerArray.h>
 
 #include <cmath>
+#include <deque>
 #include <iostream>
 #include <mutex>
 #include <set>
@@ -107,7 +106,7 @@ slam::SlamOptions ReadSlamOptions(ParamReader& r) {
 
 class SlamNode {
  public:
-  SlamNode() : pnh_("~"), tf_listener_(tf_buffer_) {
+  SlamNode() : pnh_("~") {
     ParamReader reader(pnh_);
     options_ = ReadSlamOptions(reader);
     reader.Read("map_update_interval_s", &map_update_interval_s_);
@@ -123,19 +122,18 @@ class SlamNode {
     pose_pub_ = pnh_.advertise<geometry_msgs::PoseStamped>("pose", 10);
     graph_pub_ = pnh_.advertise<visualization_msgs::MarkerArray>("graph", 1, true);
     ack_pub_ = pnh_.advertise<std_msgs::Header>("scan_ack", 10);
-    // Scans wait in a tf message filter until odom -> laser is known at their stamp: blocking
-    // on tf with a timeout would deadlock a lockstep simulator, whose clock waits for our ack.
-    scan_sub_.subscribe(nh_, "scan", 10);
-    scan_filter_ = std::make_unique<tf2_ros::MessageFilter<sensor_msgs::LaserScan>>(
-        scan_sub_, tf_buffer_, odom_frame_, 20, nh_);
-    scan_filter_->registerCallback(&SlamNode::OnScan, this);
-    scan_filter_->registerFailureCallback(
-        [this](const sensor_msgs::LaserScan::ConstPtr& msg,
-               tf2_ros::filter_failure_reasons::FilterFailureReason) {
-          ROS_WARN_THROTTLE(5.0, "explore_slam: no tf %s -> %s for a scan; skipped",
-                            odom_frame_.c_str(), msg->header.frame_id.c_str());
-          Ack(msg->header.stamp);
-        });
+    // Scans wait here until odom -> laser is known at their stamp: blocking on tf with a
+    // timeout would deadlock a lockstep simulator, whose clock waits for our ack. This node
+    // feeds its own tf buffer on its one callback thread and retries the waiting scans after
+    // every tf message. (tf2_ros::MessageFilter loses a scan whose transform lands between its
+    // request and its queueing: the scan then waited for a tf that lockstep holds back until
+    // the simulator's ack timeout.)
+    scan_sub_ = nh_.subscribe("scan", 10, &SlamNode::OnScan, this);
+    tf_sub_ = nh_.subscribe<tf2_msgs::TFMessage>(
+        "/tf", 100, [this](const ros::MessageEvent<tf2_msgs::TFMessage const>& e) { OnTf(e, false); });
+    tf_static_sub_ = nh_.subscribe<tf2_msgs::TFMessage>(
+        "/tf_static", 100,
+        [this](const ros::MessageEvent<tf2_msgs::TFMessage const>& e) { OnTf(e, true); });
     reset_srv_ = pnh_.advertiseService("reset", &SlamNode::OnReset, this);
     if (tf_period_s_ > 0.0) {
       tf_timer_ = nh_.createTimer(ros::Duration(tf_period_s_), [this](const ros::TimerEvent&) {
@@ -149,11 +147,58 @@ class SlamNode {
 
  private:
   void OnScan(const sensor_msgs::LaserScan::ConstPtr& msg) {
-    {
-      std::lock_guard<std::mutex> lock(mutex_);
-      ProcessScan(*msg);
+    waiting_.push_back(msg);
+    if (waiting_.size() > kMaxWaitingScans) {
+      ROS_WARN_THROTTLE(5.0, "explore_slam: no tf %s -> %s for %zu scans; the oldest skipped",
+                        odom_frame_.c_str(), msg->header.frame_id.c_str(), waiting_.size());
+      Ack(waiting_.front()->header.stamp);
+      waiting_.pop_front();
     }
-    Ack(msg->header.stamp);
+    ProcessWaitingScans();
+  }
+
+  // What tf2_ros::TransformListener does, on this thread: a clock that jumps back (a bag
+  // looped, a simulator restarted) clears the buffer.
+  void OnTf(const ros::MessageEvent<tf2_msgs::TFMessage const>& event, bool is_static) {
+    const ros::Time now = ros::Time::now();
+    if (now < last_tf_update_) {
+      ROS_WARN("explore_slam: time jumped back; tf buffer cleared");
+      tf_buffer_.clear();
+    }
+    last_tf_update_ = now;
+    for (const auto& t : event.getMessage()->transforms) {
+      try {
+        tf_buffer_.setTransform(t, event.getPublisherName(), is_static);
+      } catch (const tf2::TransformException& e) {
+        ROS_WARN_THROTTLE(5.0, "explore_slam: bad transform from %s: %s",
+                          event.getPublisherName().c_str(), e.what());
+      }
+    }
+    ProcessWaitingScans();
+  }
+
+  // In stamp order; tf comes in time order, so a scan that cannot be transformed while a later
+  // one can never will be (older than the buffer, or its odometry was lost).
+  void ProcessWaitingScans() {
+    while (!waiting_.empty()) {
+      auto transformable = [this](const sensor_msgs::LaserScan& m) {
+        return tf_buffer_.canTransform(odom_frame_, m.header.frame_id, m.header.stamp);
+      };
+      const sensor_msgs::LaserScan::ConstPtr msg = waiting_.front();
+      if (!transformable(*msg)) {
+        const bool later = std::any_of(waiting_.begin() + 1, waiting_.end(),
+                                       [&](const auto& m) { return transformable(*m); });
+        if (!later) return;
+        ROS_WARN_THROTTLE(5.0, "explore_slam: no tf %s -> %s for the scan at %.3f s; skipped",
+                          odom_frame_.c_str(), msg->header.frame_id.c_str(),
+                          msg->header.stamp.toSec());
+      } else {
+        std::lock_guard<std::mutex> lock(mutex_);
+        ProcessScan(*msg);
+      }
+      waiting_.pop_front();
+      Ack(msg->header.stamp);
+    }
   }
 
   // Lockstep: this scan is done.
@@ -295,14 +340,16 @@ class SlamNode {
 
   ros::NodeHandle nh_, pnh_;
   tf2_ros::Buffer tf_buffer_;
-  tf2_ros::TransformListener tf_listener_;
+  ros::Subscriber tf_sub_, tf_static_sub_;
+  ros::Time last_tf_update_;
   tf2_ros::TransformBroadcaster tf_broadcaster_;
   slam::SlamOptions options_;
   std::unique_ptr<slam::Slam> slam_;
   std::mutex mutex_;
   ros::Publisher map_pub_, pose_pub_, graph_pub_, ack_pub_;
-  message_filters::Subscriber<sensor_msgs::LaserScan> scan_sub_;
-  std::unique_ptr<tf2_ros::MessageFilter<sensor_msgs::LaserScan>> scan_filter_;
+  static constexpr size_t kMaxWaitingScans = 20;
+  ros::Subscriber scan_sub_;
+  std::deque<sensor_msgs::LaserScan::ConstPtr> waiting_;  // scans without their odometry yet
   ros::ServiceServer reset_srv_;
   ros::Time reset_at_;  // ROS time of the last ~reset call
   ros::Timer tf_timer_;

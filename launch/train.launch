@@ -63,6 +63,8 @@
       <param name="checkpoint_every" value="$(arg checkpoint_every)"/>
       <param name="render_every" value="$(arg render_every)"/>
       <param name="start_mode" value="$(arg start_mode)"/>
+      <!-- explore_nav holds sim time between goals in lockstep: the pose at the held scan -->
+      <param name="hold_topic" value="$(eval '/explore_nav/holding' if real_time_factor == 0 else '')"/>
     </node>
     <include if="$(arg record)" file="$(find explore)/launch/record.launch">
       <arg name="prefix" value="$(arg run_dir)/$(arg mode)"/>

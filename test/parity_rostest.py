@@ -37,6 +37,7 @@ class ParityTest(unittest.TestCase):
         cfg = load_agent_config()
         params = {k: d for k, (d, _) in PARAMS.items()}
         params |= {"world": str(config.resolve_world("complex")), "seed": 0}
+        params["hold_topic"] = "/explore_nav/holding"  # parity.test holds between goals
         ros = play(Episode(cfg, RosBackend(params)))
         options = config.load_env_options()
         options.nav.astar.goal_clearance_m = 0.0  # as parity.test sets for explore_nav
@@ -52,11 +53,13 @@ class ParityTest(unittest.TestCase):
         for r, c in zip(ros, core, strict=True):
             self.assertEqual((r["target"], r["outcome"]), (c["target"], c["outcome"]))
         # A difference of the control loop shows at every goal (the ROS graph once drove 6-26%
-        # farther on stale odometry), so the median goal's path must agree within 5%, and the
-        # whole path within 5% as well (12 runs with the graph held between goals: 13.36-13.57 m
-        # against 13.51 m). The graph is not yet bit-exact (its first goal is; ROS runs part at
-        # goal 3, where the robot enters a room and a few cells of map move rho by 0.03), so
-        # final rho within 0.04, not the 0.02 (6 runs: -0.017 to +0.025).
+        # farther on stale odometry), so the median goal's path must agree within 5%, the whole
+        # path within 5% and the final rho within 0.02, the figures. The graph's episode
+        # is the same in every run (8 of 8: 13.78 m, rho 0.795); the core's differs from it by
+        # float rounding only (tf's quaternions, nanosecond stamps), which the episode amplifies:
+        # a replan 1.1 s into the first goal takes a path a cell shorter (the core drove that
+        # goal 3.22 m, the graph 2.78 m), and a change of 1e-7 rad in the beam angles moved the
+        # core's final rho by 0.016. Such a change can move this comparison past its bounds.
         ratios = sorted(
             (r["path_length_m"] - rp["path_length_m"]) / (c["path_length_m"] - cp["path_length_m"])
             for rp, r, cp, c in zip(ros, ros[1:], core, core[1:], strict=False)
@@ -70,7 +73,7 @@ class ParityTest(unittest.TestCase):
             core[-1]["path_length_m"],
             delta=0.05 * core[-1]["path_length_m"],
         )
-        self.assertAlmostEqual(ros[-1]["rho"], core[-1]["rho"], delta=0.04)
+        self.assertAlmostEqual(ros[-1]["rho"], core[-1]["rho"], delta=0.02)
 
 
 if __name__ == "__main__":

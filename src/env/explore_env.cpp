@@ -57,7 +57,13 @@ bool ExploreEnv::Step() {
 }
 
 void ExploreEnv::OnScan() {
-  const sim::LaserScan& scan = sim_.last_scan();
+  // The beam geometry as a sensor_msgs/LaserScan carries it (float32): the SLAM and the
+  // navigator then see the numbers that explore_slam and explore_nav see.
+  sim::LaserScan scan = sim_.last_scan();
+  scan.angle_min_rad = static_cast<float>(scan.angle_min_rad);
+  scan.angle_increment_rad = static_cast<float>(scan.angle_increment_rad);
+  scan.range_min_m = static_cast<float>(scan.range_min_m);
+  scan.range_max_m = static_cast<float>(scan.range_max_m);
   const double now = scan.stamp_s;
   ++stats_.scans;
   {

@@ -161,6 +161,7 @@ class NavNode {
     local_plan_pub_ = pnh_.advertise<nav_msgs::Path>("local_plan", 1);
     costmap_pub_ = pnh_.advertise<nav_msgs::OccupancyGrid>("costmap", 1, true);
     ack_pub_ = pnh_.advertise<geometry_msgs::TwistStamped>("command_ack", 10);
+    holding_pub_ = pnh_.advertise<std_msgs::Header>("holding", 10);
     map_sub_ = nh_.subscribe("map", 1, &NavNode::OnMap, this);
     const auto no_delay = ros::TransportHints().tcpNoDelay();
     scan_sub_ = nh_.subscribe("scan", 5, &NavNode::OnScan, this, no_delay);
@@ -192,7 +193,8 @@ class NavNode {
     grid::GridMap map = ros_bridge::FromOccupancyGrid(*msg);
     std::lock_guard<std::mutex> lock(mutex_);
     // explore_slam stamps map_load_time with its session's first scan.
-    if (result_s_ && msg->info.map_load_time.toSec() > *result_s_) session_map_pending_ = false;
+    latest_session_s_ = std::max(latest_session_s_, msg->info.map_load_time.toSec());
+    if (result_s_ && latest_session_s_ > *result_s_) session_map_pending_ = false;
     if (control_on_scan_ && map_latency_s_ > 0.0) {
       pending_maps_.emplace_back(msg->header.stamp, std::move(map));  // for OnScan
       return;
@@ -247,6 +249,11 @@ class NavNode {
     if (hold_between_goals_ && control_on_scan_ && result_s_ && !server_.isActive() &&
         !session_map_pending_ && stamp.toSec() > *result_s_ + hold_after_result_s_) {
       held_ack_ = stamp;
+      // The decision node reads the robot's pose at this stamp: where the held graph stands,
+      // as the in-process backend's pose after it stood, whenever that node looks.
+      std_msgs::Header holding;
+      holding.stamp = stamp;
+      holding_pub_.publish(holding);
       return;
     }
     Ack(stamp);
@@ -277,7 +284,8 @@ class NavNode {
     std::lock_guard<std::mutex> lock(mutex_);
     Release();
     result_s_ = msg->stamp.toSec();
-    session_map_pending_ = true;
+    // The new session's first map can come before this message (another connection).
+    session_map_pending_ = latest_session_s_ <= *result_s_;
   }
 
   void OnOdom(const nav_msgs::Odometry::ConstPtr& msg) {
@@ -537,6 +545,7 @@ class NavNode {
   std::mutex mutex_;
   std::unique_ptr<nav::Navigator> navigator_;
   ros::Publisher cmd_pub_, global_plan_pub_, local_plan_pub_, costmap_pub_, ack_pub_;
+  ros::Publisher holding_pub_;
   ros::CallbackQueue sensor_queue_;  // before the subscribers that use it
   ros::Subscriber sim_reset_sub_, map_sub_, scan_sub_, odom_sub_, bumper_sub_;
   ros::Timer timer_;
@@ -557,6 +566,7 @@ class NavNode {
   std::optional<double> result_s_;
   bool session_map_pending_ = false;  // after a reset, until the new SLAM session's first map
   geometry_msgs::Twist last_cmd_;  // the latest on /cmd_vel
+  double latest_session_s_ = -1.0;  // newest map_load_time of a /map received, sim s
   std::optional<Pose2> pending_goal_;  // accepted, started at the scan the hold would begin
   double last_scan_s_ = 0.0;
   ros::Time held_ack_;

@@ -101,8 +101,8 @@ class SimNode {
     std::vector<std::string> ack_topics;
     r.Read("lockstep_ack_topics", &ack_topics);
     r.Read("reset_services", &reset_services_);
-    std::string command_topic;
-    r.Read("lockstep_command_topic", &command_topic);
+    r.Read("lockstep_command_topic", &command_topic_);
+    const std::string& command_topic = command_topic_;
     const sim::SimulatorOptions options = ReadOptions(nh_, r);
     r.RequireAllUsed("config/sim.yaml");
 
@@ -118,7 +118,10 @@ class SimNode {
     truth_pub_ = nh_.advertise<nav_msgs::Odometry>("ground_truth", 100);
     bumper_pub_ = nh_.advertise<explore::Bumper>("bumper", 100);
     odometer_pub_ = pnh_.advertise<explore::Odometer>("odometer", 100);
-    reset_pub_ = pnh_.advertise<std_msgs::Header>("reset", 10);
+    // Latched: a node whose subscription connects just after an episode's first reset (the
+    // decision node resets at once at startup) still learns of it; explore_nav, holding sim
+    // time between goals, would otherwise let the graph run free until the first result.
+    reset_pub_ = pnh_.advertise<std_msgs::Header>("reset", 10, true);
     if (fake_localization_) {
       map_pub_ = nh_.advertise<nav_msgs::OccupancyGrid>("map", 1, true);
       PublishWorldMap();
@@ -185,9 +188,12 @@ class SimNode {
         PublishClock(now);
         if (scanned || sim_->tick() % odom_every_ == 0) PublishOdometry(ros::Time(now));
         if (scanned || bumper_changed) PublishBumper(ros::Time(now));
-        if (scanned) PublishScan(ros::Time(now));
+        if (scanned) {
+          PublishScan(ros::Time(now));
+          last_scan_s_ = now;
+        }
       }
-      if (scanned) WaitForAcks(now);
+      if (scanned) AwaitAcks(now, "");
       if (real_time_factor_ > 0.0) {
         const auto due = wall_start + std::chrono::duration<double>((now - sim_start) /
                                                                      real_time_factor_);
@@ -280,9 +286,10 @@ class SimNode {
     ack_cv_.notify_all();
   }
 
-  // Lockstep: hold simulated time until every ack topic has processed the scan at `stamp`, or
-  // a reset or world load (an acker holding time between goals lets it go on ~reset).
-  void WaitForAcks(double stamp) {
+  // Lockstep: hold simulated time until every ack topic but `except` has processed the scan
+  // at `stamp`, or a reset or world load (an acker holding time between goals lets it go on
+  // ~reset).
+  void AwaitAcks(double stamp, const std::string& except) {
     if (real_time_factor_ > 0.0 || acks_.empty()) return;
     std::unique_lock<std::mutex> lock(ack_mutex_);
     const int64_t epoch = reset_epoch_;
@@ -290,14 +297,14 @@ class SimNode {
         std::chrono::steady_clock::now() + std::chrono::duration<double>(ack_timeout_s_);
     auto all_acked = [&] {
       for (const auto& [topic, t] : acks_) {
-        if (t < stamp - 1e-9) return false;
+        if (topic != except && t < stamp - 1e-9) return false;
       }
       return true;
     };
     while (ros::ok() && !all_acked() && reset_epoch_ == epoch) {
       if (ack_cv_.wait_until(lock, deadline) == std::cv_status::timeout) {
         for (const auto& [topic, t] : acks_) {
-          if (t < stamp - 1e-9) {
+          if (topic != except && t < stamp - 1e-9) {
             ROS_WARN_THROTTLE(5.0, "explore_sim: no ack on %s for the scan at %.3f s after %.1f s"
                               "; continuing", topic.c_str(), stamp, ack_timeout_s_);
           }
@@ -344,7 +351,17 @@ class SimNode {
       res.message = "unknown mode '" + req.mode + "' (use '', fixed, list or random)";
       return true;
     }
-    std::lock_guard<std::mutex> lock(sim_mutex_);
+    // The last scan before the reset belongs to the old episode: the nodes reset within it (the
+    // SLAM) finish it first, or one still on its way would open their new session, or not,
+    // by the connections' timing. The command acker is not waited for: it may be holding sim
+    // time between goals, which the reset ends.
+    std::unique_lock<std::mutex> lock(sim_mutex_);
+    for (double stamp = -1.0; stamp != last_scan_s_;) {
+      stamp = last_scan_s_;
+      lock.unlock();
+      if (stamp >= 0.0) AwaitAcks(stamp, command_topic_);
+      lock.lock();
+    }
     try {
       const Pose2 p = sim_->Reset(mode, {req.pose.x, req.pose.y, req.pose.theta}, req.seed);
       res.pose.x = p.x;
@@ -398,7 +415,9 @@ class SimNode {
   std::condition_variable ack_cv_;
   std::map<std::string, double> acks_;
   std::vector<std::string> reset_services_;
+  std::string command_topic_;  // lockstep_command_topic
   std::string command_node_;  // publisher of lockstep_command_topic, under sim_mutex_
+  double last_scan_s_ = -1.0;  // stamp of the latest scan published, under sim_mutex_
   double real_time_factor_ = 0.0;
   double odom_rate_hz_ = 40.0;
   double ack_timeout_s_ = 5.0;

@@ -64,6 +64,12 @@ PARAMS: dict[str, tuple[Any, str]] = {
     "start_mode": ("", "simulator reset mode: '' world default | list | random"),
     "goal_timeout_s": (120.0, "a goal not reached in this much ROS time is cancelled [s]"),
     "map_wait_s": (1.5, "after a goal, wait this long for the map to catch up [s]"),
+    "hold_topic": (
+        "",
+        "explore_nav's ~holding (train.launch: it holds sim time between goals): the observed"
+        " pose is then the one at the held scan, where the graph stands, as the in-process"
+        " backend's after it stood; empty: the latest pose once the map has come",
+    ),
     "startup_timeout_s": (60.0, "wall time to wait for move_base, /map and tf [s]"),
     "reset_services": (True, "reset simulator and SLAM between episodes (false on a robot)"),
     "step_limit": (0, "decisions per episode; 0 = the world's, else agent.yaml's"),
@@ -160,6 +166,11 @@ class RosBackend:
         self.status_wall_s = time.monotonic()
         rospy.Subscriber("move_base/status", GoalStatusArray, self._on_status, queue_size=1)
         rospy.Subscriber("bumper", Bumper, self._on_bumper, queue_size=50)
+        self.holds: collections.deque = collections.deque(maxlen=100)  # held scans' stamps
+        if p["hold_topic"]:
+            from std_msgs.msg import Header
+
+            rospy.Subscriber(p["hold_topic"], Header, self._on_hold, queue_size=10)
         from sensor_msgs.msg import Image
 
         self.goal_pub = rospy.Publisher("~goal", PoseStamped, queue_size=1, latch=True)
@@ -232,6 +243,10 @@ class RosBackend:
         with self.lock:
             self.result_stamps.append(msg.header.stamp)
 
+    def _on_hold(self, msg) -> None:
+        with self.lock:
+            self.holds.append(msg.stamp)
+
     def _on_bumper(self, msg) -> None:
         if msg.front or msg.rear:
             with self.lock:
@@ -272,6 +287,8 @@ class RosBackend:
             # No map seen yet: still only a session that starts after this reset, not one that
             # was mapping the world before it (the first episode's map, L and rho in parity).
             old = rospy.Time(0, max(0, rospy.Time.now().to_nsec() - 1))
+        with self.lock:
+            held_before = self.holds[-1] if self.holds else rospy.Time(0)
         res = self.sim_reset(mode=self.p["start_mode"], pose=Pose2D(), seed=self._seed)
         self._seed = -1  # the seed applies once, at the first reset
         if not res.success:
@@ -283,7 +300,11 @@ class RosBackend:
             if attempt > 0 or not self.sim_resets_slam:
                 self.slam_reset()
             try:
-                return self._observe(session_after=old, timeout_s=10.0 * (attempt + 1))
+                return self._observe(
+                    session_after=old,
+                    timeout_s=10.0 * (attempt + 1),
+                    pose_at=self._hold_after(held_before),
+                )
             except TimeoutError:
                 rospy.logwarn("explore_decision: no map after the SLAM reset, resetting again")
         raise RuntimeError("explore_decision: explore_slam published no map after 3 resets")
@@ -342,7 +363,26 @@ class RosBackend:
                 (t_end - target.header.stamp).to_sec(),
                 list(self.trajectory),
             )
-        return nav, self._observe(after=t_end, wait_s=self.p["map_wait_s"])
+        return nav, self._observe(
+            after=t_end, wait_s=self.p["map_wait_s"], pose_at=self._hold_after(t_end)
+        )
+
+    def _hold_after(self, t, timeout_s: float = 10.0):
+        """The stamp of the graph's first hold after ROS time t (hold_topic), or None: no
+        hold_topic, or none within timeout_s of wall time (the pose is then the latest)."""
+        import rospy
+
+        if not self.p["hold_topic"]:
+            return None
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline and not rospy.is_shutdown():
+            with self.lock:
+                held = [h for h in self.holds if h > t]
+            if held:
+                return held[0]
+            time.sleep(0.002)
+        rospy.logwarn(f"explore_decision: no hold on {self.p['hold_topic']}; the latest pose")
+        return None
 
     def _wait_for_server(self) -> None:
         """Wait (wall time) for move_base: at startup, and in deploy while a respawned
@@ -395,12 +435,17 @@ class RosBackend:
         return odometry_between(poses, t0.to_sec(), t1.to_sec())
 
     def _observe(
-        self, after=None, wait_s: float | None = None, session_after=None, timeout_s=None
+        self,
+        after=None,
+        wait_s: float | None = None,
+        session_after=None,
+        timeout_s=None,
+        pose_at=None,
     ) -> Observation:
         """With after: the map that scores a goal whose result came then (map_after, wait_s
         of ROS time); with session_after: the first map of a newer SLAM session (map_load_time);
-        with neither: the latest map. And the pose from tf at that map's time or later.
-        TimeoutError after timeout_s of wall time."""
+        with neither: the latest map. And the pose from tf at pose_at (a held scan), or at that
+        map's time or later. TimeoutError after timeout_s of wall time."""
         import rospy
 
         limit = self.p["startup_timeout_s"] if timeout_s is None else timeout_s
@@ -428,23 +473,26 @@ class RosBackend:
             if time.monotonic() > deadline:
                 raise TimeoutError(f"explore_decision: no map on /map within {limit:.0f} s")
             time.sleep(0.005)
-        pose = self._pose(msg.header.stamp, time.monotonic() + self.p["startup_timeout_s"])
+        pose = self._pose(
+            msg.header.stamp, time.monotonic() + self.p["startup_timeout_s"], at=pose_at
+        )
         info = msg.info
         view = MapView(
             grid_of(msg), info.resolution, (info.origin.position.x, info.origin.position.y)
         )
         return Observation(view, pose, rospy.Time.now().to_sec())
 
-    def _pose(self, not_before, deadline: float) -> tuple[float, float, float]:
+    def _pose(self, not_before, deadline: float, at=None) -> tuple[float, float, float]:
+        """map -> base at ROS time at, or the latest once it is not before not_before."""
         import rospy
         import tf2_ros
 
         while True:
             try:
                 tf = self.tf.lookup_transform(
-                    self.p["map_frame"], self.p["base_frame"], rospy.Time(0)
+                    self.p["map_frame"], self.p["base_frame"], rospy.Time(0) if at is None else at
                 )
-                if tf.header.stamp >= not_before:
+                if tf.header.stamp >= not_before or at is not None:
                     t = tf.transform
                     return (t.translation.x, t.translation.y, yaw_of(t.rotation))
             except (

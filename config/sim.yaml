@@ -10,7 +10,7 @@ seed: 0                   # seeds lidar noise, odometry drift and random starts
 lockstep_ack_topics: []   # std_msgs/Header topics; in lockstep each scan waits for every ack stamp >= it
 lockstep_command_topic: "" # geometry_msgs/TwistStamped ack that also carries the command in force after its stamp (explore_nav's ~command_ack); that node's /cmd_vel is then not read (others' is)
 lockstep_ack_timeout_s: 5.0  # wall seconds to wait for an ack before continuing with a warning [s]
-min_scan_subscribers: 0   # lockstep starts once /scan has this many subscribers
+min_scan_subscribers: 0   # the simulator starts once /scan has this many subscribers (and, in lockstep, every ack topic a publisher)
 reset_services: []        # std_srvs/Empty services called within ~reset, before the next step: a SLAM starts over exactly with the episode (a client calling it after the reset races the scans)
 frames:
   world: world            # ground-truth frame of /ground_truth

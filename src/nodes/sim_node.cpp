@@ -15,6 +15,7 @@
 #include <std_srvs/Empty.h>
 #include <tf2_ros/transform_broadcaster.h>
 
+#include <algorithm>
 #include <chrono>
 #include <condition_variable>
 #include <cmath>
@@ -163,8 +164,17 @@ class SimNode {
   void Run() {
     ros::AsyncSpinner spinner(2);
     spinner.start();
-    while (ros::ok() && scan_pub_.getNumSubscribers() <
-                            static_cast<uint32_t>(std::max(0, min_scan_subscribers_))) {
+    // Lockstep starts once every ack can arrive: an ack sent before its connection is up is
+    // lost, and the first scan would wait out the ack timeout.
+    const auto min_subscribers = static_cast<uint32_t>(std::max(0, min_scan_subscribers_));
+    auto acks_connected = [this] {
+      if (real_time_factor_ > 0.0) return true;
+      return std::all_of(ack_subs_.begin(), ack_subs_.end(),
+                         [](const ros::Subscriber& s) { return s.getNumPublishers() > 0; });
+    };
+    while (ros::ok() && (scan_pub_.getNumSubscribers() < min_subscribers || !acks_connected())) {
+      ROS_INFO_THROTTLE(10.0, "explore_sim: waiting for %u subscribers of /scan and a publisher "
+                        "of every lockstep ack topic", min_subscribers);
       PublishClock(sim_->time_s());
       std::this_thread::sleep_for(std::chrono::milliseconds(20));
     }

@@ -162,7 +162,9 @@ class NavNode {
     costmap_pub_ = pnh_.advertise<nav_msgs::OccupancyGrid>("costmap", 1, true);
     ack_pub_ = pnh_.advertise<geometry_msgs::TwistStamped>("command_ack", 10);
     holding_pub_ = pnh_.advertise<std_msgs::Header>("holding", 10);
-    map_sub_ = nh_.subscribe("map", 1, &NavNode::OnMap, this);
+    // Not 1: in lockstep a map that a newer one replaced in the queue before it was read would
+    // never reach the costmap at its own time (map_latency_s after its stamp).
+    map_sub_ = nh_.subscribe("map", 4, &NavNode::OnMap, this);
     const auto no_delay = ros::TransportHints().tcpNoDelay();
     scan_sub_ = nh_.subscribe("scan", 5, &NavNode::OnScan, this, no_delay);
     // Odometry and bumpers on their own queue and thread: a control cycle that waits for the

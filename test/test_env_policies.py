@@ -123,6 +123,35 @@ def test_a_goal_reached_without_gain_is_spent(gain: float) -> None:
     assert ep.valid_mask()[a]  # a new episode forgets
 
 
+class Teleport(StandStill):
+    """StandStill whose robot is at the goal after each one."""
+
+    def navigate(self, goal):
+        nav, obs = super().navigate(goal)
+        return nav, Observation(obs.map, (goal[0], goal[1], 0.0))
+
+
+def test_a_window_that_follows_the_robot_keeps_the_action_points_and_what_is_spent() -> None:
+    cfg = small_cfg()
+    cfg.state.window_follows_robot = True
+    cfg.actions.spent_gain_nat_m2 = 0.1
+    ep = Episode(cfg, Teleport(hand_map()))
+    ep.start()
+    assert ep.window.origin_xy_m == pytest.approx((0.5 - 1.6, 0.5 - 1.6))
+    points = {tuple(np.round(p, 6)) for p in ep.actions.points}
+    a = ep.actions.index(1.5, 1.3)
+    x, y, _ = ep.actions.goal(a, ep.obs.pose)
+    ep.step(a)  # reached, no gain: spent
+    # The robot is at the cell centre (1.5, 1.5), 2.5 spacings from the start on each axis:
+    # the window moved 3 whole 0.4 m spacings (half up) towards it.
+    assert (x, y) == pytest.approx((1.5, 1.5))
+    assert ep.window.origin_xy_m == pytest.approx((-1.1 + 1.2, -1.1 + 1.2))
+    moved = {tuple(np.round(p, 6)) for p in ep.actions.points}
+    assert len(points & moved) == 5 * 5  # two 8 x 8 grids three spacings apart
+    assert ep.spent[ep.actions.index(x, y)]  # still spent, at its new index
+    assert ep.spent.sum() == 1
+
+
 def test_frontier_targets_only_narrows_the_valid_targets_and_falls_back_to_all() -> None:
     cfg = small_cfg()
     ep = Episode(cfg, StandStill(hand_map()))

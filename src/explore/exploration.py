@@ -186,8 +186,11 @@ class Episode:
         """Reset the backend and return the first state."""
         self.obs = self.backend.reset()
         self.start_pose = self.obs.pose
-        self.window = Window.centered(self.cfg, self.obs.pose[:2])
+        self.start_center_xy = (float(self.obs.pose[0]), float(self.obs.pose[1]))
+        self.window = Window.centered(self.cfg, self.start_center_xy)
         self.actions = ActionSpace(self.cfg, self.window)
+        # Spent goals in the map frame: they outlive a window that moves.
+        self.spent_xy: list[tuple[float, float]] = []
         self.truth_area_m2 = self.backend.truth_free_area_m2()
         self.rho_done = completion_ratio(
             self.cfg, self.backend.world_name, self.backend.completion_ratio()
@@ -292,6 +295,9 @@ class Episode:
         reached = target == "valid" and nav.status == "succeeded"
         if reached and result.entropy_reduction < gain and self.window.in_area(*goal[:2]):
             self.spent[self.actions.index(goal[0], goal[1])] = True
+            self.spent_xy.append((goal[0], goal[1]))
+        if self.cfg.state.window_follows_robot:
+            self._follow_robot()
         info = self.metrics(rho) | {
             "goal": goal,
             "target": target,
@@ -301,6 +307,21 @@ class Episode:
             "collision": result.outcome is Outcome.COLLISION,
         }
         return self.state(), result, info
+
+    def _follow_robot(self) -> None:
+        """Centre the window on the robot, moved from the start by whole action spacings: the
+        action points keep their map positions, and the spent ones stay spent."""
+        s = self.cfg.actions.spacing_m
+        cx, cy = self.start_center_xy
+        x, y = self.obs.pose[:2]
+        # Half up, not to even: the robot stands at an action point, half a spacing off.
+        center = (cx + math.floor((x - cx) / s + 0.5) * s, cy + math.floor((y - cy) / s + 0.5) * s)
+        self.window = Window.centered(self.cfg, center)
+        self.actions = ActionSpace(self.cfg, self.window)
+        self.spent = np.zeros(self.actions.n, bool)
+        for gx, gy in self.spent_xy:
+            if self.window.in_area(gx, gy):
+                self.spent[self.actions.index(gx, gy)] = True
 
     def metrics(self, rho: float | None = None) -> dict[str, Any]:
         """The episode's totals so far (thesis 4.3.2): rho, L, R, S, entropy reduction, eta."""

@@ -136,6 +136,8 @@ def _differences(saved: Any, current: Any, prefix: str = "") -> list[str]:
 MODEL_CONFIG_KEYS = ("network", "grid", "state", "actions")
 # Keys of `actions` that say how a host acts on the Q-values, not what they mean.
 ACTING_KEYS = ("mask_invalid", "spent_gain_nat_m2", "frontier_targets_only")
+# Keys of `state` that say where the host puts the window, not what a pixel means.
+STATE_ACTING_KEYS = ("window_follows_robot",)
 
 
 def size_agnostic(network: str) -> bool:
@@ -150,6 +152,9 @@ def _model_config(cfg: dict[str, Any]) -> dict[str, Any]:
     if isinstance(out.get("actions"), dict):
         out["actions"] = {k: v for k, v in out["actions"].items() if k not in ACTING_KEYS}
     state = out.get("state")
+    if isinstance(state, dict):
+        state = {k: v for k, v in state.items() if k not in STATE_ACTING_KEYS}
+        out["state"] = state
     if size_agnostic(str(out.get("network"))) and isinstance(state, dict):
         # What the weights learnt is the metric scale of a pixel, not the window's size.
         state = dict(state)

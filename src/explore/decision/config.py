@@ -32,6 +32,9 @@ class StateConfig:
 
     input_size_px: int = 64  # side of the square input image [px]
     window_size_m: tuple[float, float] = (12.8, 12.8)  # metric extent the input covers [m]
+    # After each decision the window moves to the robot, by whole action spacings so the action
+    # points stay where they were in the map frame; False: centred on the start all episode.
+    window_follows_robot: bool = False
     pose_radius_m: float = 0.2  # radius of the robot's disc in the pose channel [m]
     history_channel: bool = False  # add the previous-positions channel (thesis 4.4.3)
     history_length: int = 10  # previous positions drawn in that channel

@@ -10,6 +10,7 @@ grid:
 state:                       # network input (3.3.4 (1), 4.4.3, 4.4.4)
   input_size_px: 64          # side of the square input [px]; chosen: 0.2 m/px over the window, a 0.65 m door is 3 px, thesis_cnn FC1 64*16*16 inputs (CPU-trainable)
   window_size_m: [12.8, 12.8]  # metric extent the input and the action grid cover [m]; chosen: holds every shipped world (hall 10.6 x 8.8 m); set to a world's size to reproduce the thesis's single-map input
+  window_follows_robot: false  # after each decision the window moves to the robot by whole action spacings; false = centred on the start for the episode (the thesis's fixed map)
   pose_radius_m: 0.2         # robot disc in the pose channel [m]; chosen: the hull's 0.22 m length rounded to one pixel
   history_channel: false     # previous-positions channel (4.4.3); false = the thesis's 3 input channels (table 3.2)
   history_length: 10         # previous positions drawn; chosen: thesis gives none, enough to cover a roaming loop

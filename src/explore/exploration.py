@@ -186,8 +186,7 @@ class Episode:
         """Reset the backend and return the first state."""
         self.obs = self.backend.reset()
         self.start_pose = self.obs.pose
-        self.start_center_xy = (float(self.obs.pose[0]), float(self.obs.pose[1]))
-        self.window = Window.centered(self.cfg, self.start_center_xy)
+        self.window = Window.centered(self.cfg, self.obs.pose[:2])
         self.actions = ActionSpace(self.cfg, self.window)
         # Spent goals in the map frame: they outlive a window that moves.
         self.spent_xy: list[tuple[float, float]] = []
@@ -312,7 +311,7 @@ class Episode:
         """Centre the window on the robot, moved from the start by whole action spacings: the
         action points keep their map positions, and the spent ones stay spent."""
         s = self.cfg.actions.spacing_m
-        cx, cy = self.start_center_xy
+        cx, cy = self.start_pose[:2]
         x, y = self.obs.pose[:2]
         # Half up, not to even: the robot stands at an action point, half a spacing off.
         center = (cx + math.floor((x - cx) / s + 0.5) * s, cy + math.floor((y - cy) / s + 0.5) * s)

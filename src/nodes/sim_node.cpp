@@ -103,7 +103,6 @@ class SimNode {
     r.Read("lockstep_ack_topics", &ack_topics);
     r.Read("reset_services", &reset_services_);
     r.Read("lockstep_command_topic", &command_topic_);
-    const std::string& command_topic = command_topic_;
     const sim::SimulatorOptions options = ReadOptions(nh_, r);
     r.RequireAllUsed("config/sim.yaml");
 
@@ -133,22 +132,21 @@ class SimNode {
           topic, 10,
           [this, topic](const std_msgs::Header::ConstPtr& h) { RecordAck(topic, h->stamp); }));
     }
-    if (!command_topic.empty()) {
+    if (!command_topic_.empty()) {
       // An ack that carries the command: set before the acker's scan is released, so the
       // steps after it use it whatever the connections' timing; that node's /cmd_vel is then
       // not read.
-      acks_[command_topic] = -1.0;
+      acks_[command_topic_] = -1.0;
       ack_subs_.push_back(nh_.subscribe<geometry_msgs::TwistStamped>(
-          command_topic, 10,
-          [this, command_topic](
-              const ros::MessageEvent<geometry_msgs::TwistStamped const>& event) {
+          command_topic_, 10,
+          [this](const ros::MessageEvent<geometry_msgs::TwistStamped const>& event) {
             const geometry_msgs::TwistStamped& m = *event.getMessage();
             {
               std::lock_guard<std::mutex> lock(sim_mutex_);
               command_node_ = event.getPublisherName();
             }
             SetCommand(m.twist);
-            RecordAck(command_topic, m.header.stamp);
+            RecordAck(command_topic_, m.header.stamp);
           },
           ros::VoidConstPtr(), ros::TransportHints().tcpNoDelay()));
     }

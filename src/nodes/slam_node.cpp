@@ -11,6 +11,7 @@
 #include <tf2_ros/transform_broadcaster.h>
 #include <visualization_msgs/MarkerArray.h>
 
+#include <algorithm>
 #include <cmath>
 #include <deque>
 #include <iostream>
@@ -130,7 +131,8 @@ class SlamNode {
     // the simulator's ack timeout.)
     scan_sub_ = nh_.subscribe("scan", 10, &SlamNode::OnScan, this);
     tf_sub_ = nh_.subscribe<tf2_msgs::TFMessage>(
-        "/tf", 100, [this](const ros::MessageEvent<tf2_msgs::TFMessage const>& e) { OnTf(e, false); });
+        "/tf", 100,
+        [this](const ros::MessageEvent<tf2_msgs::TFMessage const>& e) { OnTf(e, false); });
     tf_static_sub_ = nh_.subscribe<tf2_msgs::TFMessage>(
         "/tf_static", 100,
         [this](const ros::MessageEvent<tf2_msgs::TFMessage const>& e) { OnTf(e, true); });

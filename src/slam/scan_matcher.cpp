@@ -288,13 +288,16 @@ CorrelationMap CorrelativeScanMatcher::BuildMapFor(
 
 MatchResult CorrelativeScanMatcher::Match(const std::vector<Eigen::Vector2f>& map_points_m,
                                           const std::vector<Eigen::Vector2f>& scan_points_m,
-                                          const Pose2& guess, bool penalize) const {
-  return Match(BuildMapFor(map_points_m, scan_points_m, guess), scan_points_m, guess, penalize);
+                                          const Pose2& guess, bool penalize,
+                                          Covariance covariance) const {
+  return Match(BuildMapFor(map_points_m, scan_points_m, guess), scan_points_m, guess, penalize,
+               covariance);
 }
 
 MatchResult CorrelativeScanMatcher::Match(const CorrelationMap& map,
                                           const std::vector<Eigen::Vector2f>& scan_points_m,
-                                          const Pose2& guess, bool penalize) const {
+                                          const Pose2& guess, bool penalize,
+                                          Covariance covariance) const {
   const CorrelativeScanMatcherOptions& o = options_;
   MatchResult result;
   result.pose = guess;
@@ -416,6 +419,11 @@ MatchResult CorrelativeScanMatcher::Match(const CorrelationMap& map,
   result.response = best.response;
   result.at_window_edge = best.at_edge;
   if (best.score <= 0.0) return result;
+  auto refined = [&](MatchResult r) {
+    if (o.refine) r.pose = Refine(fine, thin(o.refine_point_spacing_m), r.pose, o);
+    return r;
+  };
+  if (covariance == Covariance::kSkip) return refined(result);
 
   // Covariance from the spread of near-best responses (Karto): positions at the best heading,
   // then headings at the best position, each weighted by its response.
@@ -460,9 +468,7 @@ MatchResult CorrelativeScanMatcher::Match(const CorrelationMap& map,
   cov(0, 1) = cov(1, 0) = std::clamp(cov(0, 1), -max_xy, max_xy);
   cov(2, 2) = std::max(o.min_yaw_variance_rad2, anorm > 0.0 ? saa / anorm * scale : 0.0);
   result.covariance = cov;
-
-  if (o.refine) result.pose = Refine(fine, thin(o.refine_point_spacing_m), result.pose, o);
-  return result;
+  return refined(result);
 }
 
 }  // namespace explore::slam

@@ -109,7 +109,8 @@ bool Slam::AddScan(const LaserScan& scan, const Pose2& odom_pose) {
     Pose2 pose = prediction;
     if (options_.track_scans && !local_map_.empty()) {
       ScopedTimer timer(&stats_.tracking_s);
-      const MatchResult m = tracking_matcher_.Match(local_map_, points.points_m, prediction, true);
+      const MatchResult m = tracking_matcher_.Match(local_map_, points.points_m, prediction, true,
+                                                    Covariance::kSkip);
       ++stats_.tracked_scans;
       if (m.response >= options_.min_tracking_response) {
         pose = m.pose;
@@ -351,7 +352,7 @@ bool Slam::CloseLoops(int id) {
   for (const std::vector<int>& chain : chains) {
     ++stats_.loop_attempts;
     const std::vector<Eigen::Vector2f> map = WorldPoints(chain);
-    const MatchResult coarse = loop_matcher_.Match(map, scan, pose, false);
+    const MatchResult coarse = loop_matcher_.Match(map, scan, pose, false, Covariance::kSkip);
     if (coarse.response < options_.loop_min_response_coarse) continue;
     const double max_var =
         Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(coarse.coarse_covariance).eigenvalues().maxCoeff();

@@ -98,6 +98,27 @@ TEST(CorrelativeScanMatcher, RecoversAKnownTransform) {
   EXPECT_GT(m.covariance.determinant(), 0.0);
 }
 
+TEST(CorrelativeScanMatcher, SkippingTheCovarianceKeepsPoseAndResponse) {
+  const auto world = RingWorld();
+  std::mt19937 rng(2);
+  const Pose2 a{2.1, 2.7, -0.4};
+  const Pose2 b = Compose(a, Pose2{0.08, 0.05, -0.03});
+  const PointScan sa = PreprocessScan(Scan(world, a, 0.0, &rng), Pose2{}, {});
+  const PointScan sb = PreprocessScan(Scan(world, b, 0.1, &rng), Pose2{}, {});
+  CorrelativeScanMatcher matcher(CorrelativeScanMatcherOptions{});
+  const std::vector<Eigen::Vector2f> map = TransformPoints(sa.points_m, a);
+  const MatchResult full = matcher.Match(map, sb.points_m, a, true);
+  const MatchResult bare = matcher.Match(map, sb.points_m, a, true, Covariance::kSkip);
+  EXPECT_EQ(bare.pose.x, full.pose.x);
+  EXPECT_EQ(bare.pose.y, full.pose.y);
+  EXPECT_EQ(bare.pose.yaw, full.pose.yaw);
+  EXPECT_EQ(bare.response, full.response);
+  EXPECT_EQ(bare.at_window_edge, full.at_window_edge);
+  EXPECT_TRUE(bare.coarse_covariance.isApprox(full.coarse_covariance));
+  EXPECT_TRUE(bare.covariance.isIdentity());
+  EXPECT_FALSE(full.covariance.isIdentity());
+}
+
 TEST(CorrelativeScanMatcher, RefinementReachesTheMinimumOfItsCost) {
   // The refinement minimises 1/2 sum_i (w (1 - v_i / kMaxValue))^2 plus the prior
   // 1/2 (t_w^2 |t - t0|^2 + r_w^2 (yaw - yaw0)^2) around the lattice optimum (t0, yaw0).

@@ -69,7 +69,8 @@ struct CorrelativeScanMatcherOptions {
 struct MatchResult {
   Pose2 pose;             ///< best robot pose, world frame (metres, radians)
   double response = 0.0;  ///< mean likelihood of the scan points at the best lattice pose, [0, 1]
-  /// Covariance of (x, y, yaw) in the world frame from the spread of the responses, m^2 / rad^2.
+  /// Covariance of (x, y, yaw) in the world frame from the spread of the responses, m^2 / rad^2;
+  /// the identity where the match was told to skip it (Covariance::kSkip).
   Eigen::Matrix3d covariance = Eigen::Matrix3d::Identity();
   /// Covariance of (x, y) from the spread of the coarse responses over the whole window, at the
   /// best coarse heading: large when the window holds several good matches (a corridor), m^2.
@@ -86,6 +87,10 @@ struct CorrelationMap {
   CoarseGrid coarse;
   bool empty() const { return fine.empty(); }
 };
+
+/// Whether a match computes MatchResult::covariance: a tracked scan or a loop proposal does not
+/// use it, and its windows cost about a tenth of the match.
+enum class Covariance { kCompute, kSkip };
 
 /// Matches a scan against a set of map points. Deterministic and stateless between calls.
 class CorrelativeScanMatcher {
@@ -117,14 +122,15 @@ class CorrelativeScanMatcher {
 
   /// Matches scan_points_m (robot frame, metres) on a prebuilt map around guess; see below.
   MatchResult Match(const CorrelationMap& map, const std::vector<Eigen::Vector2f>& scan_points_m,
-                    const Pose2& guess, bool penalize) const;
+                    const Pose2& guess, bool penalize,
+                    Covariance covariance = Covariance::kCompute) const;
 
   /// The pose of scan_points_m (robot frame, metres) that best explains map_points_m (world
   /// frame, metres), searched in the window around guess; with penalize, responses far from the
   /// guess are discounted. A response of 0 means nothing overlapped.
   MatchResult Match(const std::vector<Eigen::Vector2f>& map_points_m,
                     const std::vector<Eigen::Vector2f>& scan_points_m, const Pose2& guess,
-                    bool penalize) const;
+                    bool penalize, Covariance covariance = Covariance::kCompute) const;
 
   const CorrelativeScanMatcherOptions& options() const { return options_; }
 

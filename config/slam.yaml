@@ -84,6 +84,7 @@ loop_matcher:                     # wide, coarse search that proposes loop closu
   num_coarse_candidates: 6        # [-]
   covariance_response_drop: 0.1   # [0-1]
   refine: false                   # the sequential matcher refines accepted loop proposals
+  branch_and_bound: true          # exact: the candidates of scoring every translation, from only the blocks of translations that can beat them (FR079: loop stage 4.9 -> 3.6 s)
 
 tracking_matcher:                 # non-keyframe scans; uses the sequential matcher's grid
   fine_point_spacing_m: 0.05      # [m]

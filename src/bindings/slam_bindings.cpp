@@ -98,7 +98,8 @@ void BindSlam(py::module_& m) {
       .def_readwrite("refine_rotation_weight", &MO::refine_rotation_weight)
       .def_readwrite("refine_max_iterations", &MO::refine_max_iterations)
       .def_readwrite("refine_step_tolerance", &MO::refine_step_tolerance)
-      .def_readwrite("refine_point_spacing_m", &MO::refine_point_spacing_m);
+      .def_readwrite("refine_point_spacing_m", &MO::refine_point_spacing_m)
+      .def_readwrite("branch_and_bound", &MO::branch_and_bound);
   s.def("default_loop_matcher_options", &DefaultLoopMatcherOptions);
   s.def("default_tracking_matcher_options", &DefaultTrackingMatcherOptions);
 

@@ -57,6 +57,7 @@ void ReadMatcher(ParamReader& r, const std::string& p, slam::CorrelativeScanMatc
   EXPLORE_READ(r, p, m, refine_max_iterations);
   EXPLORE_READ(r, p, m, refine_step_tolerance);
   EXPLORE_READ(r, p, m, refine_point_spacing_m);
+  EXPLORE_READ(r, p, m, branch_and_bound);
 }
 
 slam::SlamOptions ReadSlamOptions(ParamReader& r) {

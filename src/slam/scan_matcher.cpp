@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <queue>
 #include <tuple>
 #include <utility>
 
@@ -125,6 +126,67 @@ void CoarseWindow(const CorrelationMap& map, const std::vector<Eigen::Vector2f>&
   }
 }
 
+// The bound grid of the branch and bound over coarse translations: M(x, y) is the maximum of
+// the fine cells [x, x + W) x [y, y + W) (0 outside the grid) for x in [1 - W, w), y in
+// [1 - W, h). A block of B x B coarse translations starting at (i0, j0) then bounds the coarse
+// score of a point in fine cell (cx, cy) by M(cx + i0 f + lo, cy + j0 f + lo), W = B f, lo the
+// coarse cells' offset -(f / 2): the union of the coarse cells' footprints.
+class BlockBoundGrid {
+ public:
+  BlockBoundGrid(const LikelihoodGrid& fine, int window) : w_(window) {
+    const int fw = fine.width(), fh = fine.height();
+    width_ = fw + w_ - 1;
+    height_ = fh + w_ - 1;
+    // Each maximum over W is the maximum of two overlapping windows of the largest power of two
+    // p <= W, built by doubling: first along the rows, then along the columns, a whole row at a
+    // time. A padded line of n values keeps value u for the window starting at u - (W - 1).
+    const int pad = w_ - 1;
+    const int line = width_ + w_;  // one padded row, W zeros of tail
+    std::vector<uint8_t> rows(static_cast<size_t>(height_ + w_) * width_, 0);
+    std::vector<uint8_t> a(line), t(line);
+    for (int y = 0; y < fh; ++y) {
+      std::fill(a.begin(), a.end(), uint8_t{0});
+      const uint8_t* src = fine.cells().data() + static_cast<size_t>(y) * fw;
+      std::copy(src, src + fw, a.begin() + pad);
+      SlidingMax(a.data(), t.data(), line, 1);
+      std::copy(a.begin(), a.begin() + width_,
+                rows.begin() + static_cast<size_t>(y + pad) * width_);
+    }
+    cells_.resize(rows.size());
+    SlidingMax(rows.data(), cells_.data(), height_ + w_, width_);
+    cells_.assign(rows.begin(), rows.begin() + static_cast<size_t>(height_) * width_);
+  }
+
+  /// M(x, y); 0 where the window lies outside the fine grid.
+  int at(int x, int y) const {
+    const int u = x + w_ - 1, v = y + w_ - 1;
+    if (u < 0 || v < 0 || u >= width_ || v >= height_) return 0;
+    return cells_[static_cast<size_t>(v) * width_ + u];
+  }
+
+ private:
+  // For n lines of `stride` values each (stride 1: single values), line i becomes the
+  // element-wise maximum of lines [i, i + W) (lines past n count as 0); tmp is scratch of the
+  // same size.
+  void SlidingMax(uint8_t* v, uint8_t* tmp, int n, int stride) const {
+    const size_t total = static_cast<size_t>(n) * stride;
+    std::copy(v, v + total, tmp);
+    int p = 1;
+    for (; 2 * p <= w_; p *= 2) {
+      const size_t shift = static_cast<size_t>(p) * stride;
+      for (size_t i = 0; i + shift < total; ++i) tmp[i] = std::max(tmp[i], tmp[i + shift]);
+    }
+    const size_t shift = static_cast<size_t>(w_ - p) * stride;
+    const size_t split = total > shift ? total - shift : 0;
+    for (size_t i = 0; i < split; ++i) v[i] = std::max(tmp[i], tmp[i + shift]);
+    std::copy(tmp + split, tmp + total, v + split);
+  }
+
+  int w_;
+  int width_ = 0, height_ = 0;
+  std::vector<uint8_t> cells_;
+};
+
 struct Candidate {
   double score;  // penalised response
   double response;
@@ -132,6 +194,103 @@ struct Candidate {
   bool at_edge;  // on the outermost ring of coarse translations or angles
   int i, j, a;   // coarse translation (i, j) and heading a, in steps from the guess
 };
+
+// The branch and bound over coarse translations starts from blocks of kBoundBlock^2 of them at
+// each heading and splits a block into four halves down to kLeafBlock, which are scored. Windows
+// under two top blocks wide are searched exhaustively.
+constexpr int kBoundBlock = 8;
+constexpr int kLeafBlock = 4;
+
+// The n best candidates of the coarse search over headings [-n_angles, n_angles] and
+// translations [-half, half]^2, and every other candidate at least as good as the n-th (as the
+// exhaustive search ranks them), by best-first branch and bound: a block of translations at a
+// heading gets an upper bound of its scores from a BlockBoundGrid of its size; the block of the
+// highest bound is split (or, at kLeafBlock, scored) until that bound is below the n-th best
+// score found. make(a, i, j, sum) turns a coarse sum into a Candidate (score <= response).
+template <typename Make>
+std::vector<Candidate> BestCoarseCandidates(const CorrelationMap& map,
+                                            const std::vector<Eigen::Vector2f>& points,
+                                            const Pose2& guess, int half, int n_angles, size_t n,
+                                            const CorrelativeScanMatcherOptions& o, Make&& make) {
+  const LikelihoodGrid& fine = map.fine;
+  const CoarseGrid& coarse = map.coarse;
+  const int f = coarse.factor(), sw = coarse.sub_width(), sh = coarse.sub_height();
+  const int lo = -(f / 2);
+  std::vector<BlockBoundGrid> grids;  // grids[k]: blocks of kBoundBlock >> k translations
+  for (int size = kBoundBlock; size >= kLeafBlock; size /= 2) grids.emplace_back(fine, size * f);
+  // Each scan point at each heading: its fine cell and its coarse cell and phase.
+  struct PointCell {
+    int cx, cy, bx, by;
+    const uint8_t* phase;
+  };
+  const Eigen::Vector2d centre(guess.x, guess.y);
+  std::vector<std::vector<PointCell>> cells(2 * n_angles + 1);
+  for (int a = -n_angles; a <= n_angles; ++a) {
+    std::vector<PointCell>& c = cells[a + n_angles];
+    c.reserve(points.size());
+    ForEachCell(fine, points, guess.yaw + a * o.coarse_angle_step_rad, centre, [&](int cx, int cy) {
+      const int bx = FloorDiv(cx, f), by = FloorDiv(cy, f);
+      c.push_back({cx, cy, bx, by, coarse.phase(cx - bx * f, cy - by * f)});
+    });
+  }
+  struct Block {
+    int64_t bound;
+    int a, i0, j0, level;
+    bool operator<(const Block& r) const { return bound < r.bound; }
+  };
+  auto bound_of = [&](int a, int i0, int j0, int level) {
+    const BlockBoundGrid& grid = grids[level];
+    int64_t sum = 0;
+    for (const PointCell& p : cells[a + n_angles]) {
+      sum += grid.at(p.cx + lo + i0 * f, p.cy + lo + j0 * f);
+    }
+    return Block{sum, a, i0, j0, level};
+  };
+  std::priority_queue<Block> open;
+  for (int a = -n_angles; a <= n_angles; ++a) {
+    for (int j0 = -half; j0 <= half; j0 += kBoundBlock) {
+      for (int i0 = -half; i0 <= half; i0 += kBoundBlock) open.push(bound_of(a, i0, j0, 0));
+    }
+  }
+  std::vector<Candidate> out;
+  std::priority_queue<double, std::vector<double>, std::greater<double>> best;  // the n best
+  // make() scores at most its response, the sum times the same factor as a bound's.
+  auto beaten = [&](int64_t bound) {
+    return best.size() == n && make(0, 0, 0, static_cast<int>(bound)).response < best.top();
+  };
+  int window[kLeafBlock * kLeafBlock];
+  while (!open.empty()) {
+    const Block b = open.top();
+    open.pop();
+    if (beaten(b.bound)) break;
+    const int size = kBoundBlock >> b.level;
+    if (size > kLeafBlock) {
+      const int h = size / 2;
+      for (int dj = 0; dj < size; dj += h) {
+        for (int di = 0; di < size; di += h) {
+          if (b.i0 + di > half || b.j0 + dj > half) continue;
+          const Block child = bound_of(b.a, b.i0 + di, b.j0 + dj, b.level + 1);
+          if (!beaten(child.bound)) open.push(child);
+        }
+      }
+      continue;
+    }
+    std::fill(std::begin(window), std::end(window), 0);
+    for (const PointCell& p : cells[b.a + n_angles]) {
+      AddWindow<kLeafBlock>(p.phase, sw, sh, p.bx + b.i0, p.by + b.j0, 0, kLeafBlock, window);
+    }
+    for (int jj = 0; jj < kLeafBlock && b.j0 + jj <= half; ++jj) {
+      for (int ii = 0; ii < kLeafBlock && b.i0 + ii <= half; ++ii) {
+        const Candidate c = make(b.a, b.i0 + ii, b.j0 + jj, window[jj * kLeafBlock + ii]);
+        if (best.size() == n && c.score < best.top()) continue;
+        out.push_back(c);
+        best.push(c.score);
+        if (best.size() > n) best.pop();
+      }
+    }
+  }
+  return out;
+}
 
 // The refinement's least-squares problem for ceres::TinySolver in local, scaled parameters
 // u = ((x - x0) / res, (y - y0) / res, (yaw - yaw0) / fine_angle_step): steps of the lattice are
@@ -328,44 +487,63 @@ MatchResult CorrelativeScanMatcher::Match(const CorrelationMap& map,
       std::max(0, static_cast<int>(std::ceil(o.search_angle_rad / o.coarse_angle_step_rad)));
   const double coarse_norm =
       1.0 / (LikelihoodGrid::kMaxValue * static_cast<double>(coarse_points.size()));
+  auto candidate = [&](int a, int i, int j, int sum) -> Candidate {
+    const double response = sum * coarse_norm;
+    const double dx = i * coarse_res, dy = j * coarse_res, dyaw = a * o.coarse_angle_step_rad;
+    const double score = penalize ? response * Penalty(dx, dy, dyaw) : response;
+    const bool at_edge = (half_c > 0 && (std::abs(i) == half_c || std::abs(j) == half_c)) ||
+                         (n_coarse_angles > 0 && std::abs(a) == n_coarse_angles);
+    return {score, response, guess.x + dx, guess.y + dy, guess.yaw + dyaw, at_edge, i, j, a};
+  };
   std::vector<int> scores;
-  std::vector<Candidate> candidates;
-  candidates.reserve(static_cast<size_t>(2 * n_coarse_angles + 1) * side_c * side_c);
-  for (int a = -n_coarse_angles; a <= n_coarse_angles; ++a) {
-    const double dyaw = a * o.coarse_angle_step_rad;
-    CoarseWindow(map, coarse_points, guess.yaw + dyaw, g, half_c, &scores);
+  // Every translation of heading a, in the order (j, i).
+  auto heading = [&](int a, std::vector<Candidate>* out) {
+    CoarseWindow(map, coarse_points, guess.yaw + a * o.coarse_angle_step_rad, g, half_c, &scores);
     for (int j = -half_c; j <= half_c; ++j) {
       for (int i = -half_c; i <= half_c; ++i) {
-        const double response = scores[(j + half_c) * side_c + i + half_c] * coarse_norm;
-        const double dx = i * coarse_res, dy = j * coarse_res;
-        const double score = penalize ? response * Penalty(dx, dy, dyaw) : response;
-        const bool at_edge = (half_c > 0 && (std::abs(i) == half_c || std::abs(j) == half_c)) ||
-                             (n_coarse_angles > 0 && std::abs(a) == n_coarse_angles);
-        candidates.push_back(
-            {score, response, guess.x + dx, guess.y + dy, guess.yaw + dyaw, at_edge, i, j, a});
+        out->push_back(candidate(a, i, j, scores[(j + half_c) * side_c + i + half_c]));
       }
     }
+  };
+  const size_t n_wanted = static_cast<size_t>(std::max(1, o.num_coarse_candidates));
+  std::vector<Candidate> candidates;
+  const bool exhaustive = !o.branch_and_bound || side_c < 2 * kBoundBlock;
+  if (exhaustive) {
+    candidates.reserve(static_cast<size_t>(2 * n_coarse_angles + 1) * side_c * side_c);
+    for (int a = -n_coarse_angles; a <= n_coarse_angles; ++a) heading(a, &candidates);
+  } else {
+    candidates = BestCoarseCandidates(map, coarse_points, guess, half_c, n_coarse_angles,
+                                      n_wanted, o, candidate);
   }
   {
-    // Ambiguity: the spread of the near-best coarse responses at the best coarse heading.
-    const auto top = std::max_element(candidates.begin(), candidates.end(),
-                                      [](const Candidate& l, const Candidate& r) {
-                                        return l.score < r.score;
-                                      });
+    // Ambiguity: the spread of the near-best coarse responses at the best coarse heading (the
+    // first best in the order (a, j, i)).
+    const Candidate top = *std::min_element(
+        candidates.begin(), candidates.end(), [](const Candidate& l, const Candidate& r) {
+          return std::tie(r.score, l.a, l.j, l.i) < std::tie(l.score, r.a, r.j, r.i);
+        });
+    std::vector<Candidate> at_top;
+    if (exhaustive) {
+      for (const Candidate& c : candidates) {
+        if (c.a == top.a) at_top.push_back(c);
+      }
+    } else {
+      heading(top.a, &at_top);
+    }
     double norm = 0.0, sxx = 0.0, sxy = 0.0, syy = 0.0;
-    for (const Candidate& c : candidates) {
-      if (c.yaw != top->yaw || c.score < top->score - o.covariance_response_drop) continue;
-      const double dx = c.x - top->x, dy = c.y - top->y;
+    for (const Candidate& c : at_top) {
+      if (c.score < top.score - o.covariance_response_drop) continue;
+      const double dx = c.x - top.x, dy = c.y - top.y;
       norm += c.score;
       sxx += c.score * dx * dx;
       sxy += c.score * dx * dy;
       syy += c.score * dy * dy;
     }
-    if (norm > 0.0 && top->score > 0.0) {
+    if (norm > 0.0 && top.score > 0.0) {
       const double floor_var = coarse_res * coarse_res / 12.0;
       result.coarse_covariance << std::max(floor_var, sxx / norm), sxy / norm, sxy / norm,
           std::max(floor_var, syy / norm);
-      result.coarse_covariance /= top->score;
+      result.coarse_covariance /= top.score;
     }
   }
   const size_t n_best = std::min(candidates.size(), size_t(std::max(1, o.num_coarse_candidates)));

@@ -119,6 +119,49 @@ TEST(CorrelativeScanMatcher, SkippingTheCovarianceKeepsPoseAndResponse) {
   EXPECT_FALSE(full.covariance.isIdentity());
 }
 
+TEST(CorrelativeScanMatcher, BranchAndBoundFindsWhatScoringEveryTranslationFinds) {
+  // The loop matcher's wide window: the same pose, response and covariances either way, for
+  // guesses near and far from the truth (a far one has many near-equal candidates).
+  const auto world = RingWorld();
+  std::mt19937 rng(3);
+  CorrelativeScanMatcherOptions o;
+  o.search_window_m = 4.0;
+  o.resolution_m = 0.05;
+  o.coarse_factor = 3;
+  o.coarse_angle_step_rad = 0.01745;
+  o.fine_angle_step_rad = 0.00436;
+  o.smear_sigma_m = 0.05;
+  o.coarse_point_spacing_m = 0.1;
+  o.refine = false;
+  CorrelativeScanMatcherOptions exhaustive = o;
+  exhaustive.branch_and_bound = false;
+  const Pose2 a{-3.7, -2.6, 0.3};
+  const std::vector<Eigen::Vector2f> map =
+      TransformPoints(PreprocessScan(Scan(world, a, 0.0, &rng), Pose2{}, {}).points_m, a);
+  std::uniform_real_distribution<double> offset(-1.5, 1.5), turn(-0.3, 0.3);
+  int compared = 0;
+  for (int k = 0; k < 12; ++k) {
+    const Pose2 b = Compose(a, Pose2{offset(rng), offset(rng), turn(rng)});
+    if (InsideAny(world, b.x, b.y)) continue;
+    ++compared;
+    const PointScan sb = PreprocessScan(Scan(world, b, 0.1, &rng), Pose2{}, {});
+    const Pose2 guess = Compose(b, Pose2{offset(rng), offset(rng), 0.5 * turn(rng)});
+    for (bool penalize : {false, true}) {
+      const MatchResult fast = CorrelativeScanMatcher(o).Match(map, sb.points_m, guess, penalize);
+      const MatchResult ref =
+          CorrelativeScanMatcher(exhaustive).Match(map, sb.points_m, guess, penalize);
+      EXPECT_EQ(fast.pose.x, ref.pose.x) << k;
+      EXPECT_EQ(fast.pose.y, ref.pose.y) << k;
+      EXPECT_EQ(fast.pose.yaw, ref.pose.yaw) << k;
+      EXPECT_EQ(fast.response, ref.response) << k;
+      EXPECT_EQ(fast.at_window_edge, ref.at_window_edge) << k;
+      EXPECT_EQ(fast.coarse_covariance, ref.coarse_covariance) << k;
+      EXPECT_EQ(fast.covariance, ref.covariance) << k;
+    }
+  }
+  EXPECT_GE(compared, 6);
+}
+
 TEST(CorrelativeScanMatcher, RefinementReachesTheMinimumOfItsCost) {
   // The refinement minimises 1/2 sum_i (w (1 - v_i / kMaxValue))^2 plus the prior
   // 1/2 (t_w^2 |t - t0|^2 + r_w^2 (yaw - yaw0)^2) around the lattice optimum (t0, yaw0).

@@ -206,11 +206,13 @@ constexpr int kLeafBlock = 4;
 // exhaustive search ranks them), by best-first branch and bound: a block of translations at a
 // heading gets an upper bound of its scores from a BlockBoundGrid of its size; the block of the
 // highest bound is split (or, at kLeafBlock, scored) until that bound is below the n-th best
-// score found. make(a, i, j, sum) turns a coarse sum into a Candidate (score <= response).
+// score found. make(a, i, j, sum) turns a coarse sum into a Candidate whose score is at most
+// its response, sum * response_per_sum.
 template <typename Make>
 std::vector<Candidate> BestCoarseCandidates(const CorrelationMap& map,
                                             const std::vector<Eigen::Vector2f>& points,
                                             const Pose2& guess, int half, int n_angles, size_t n,
+                                            double response_per_sum,
                                             const CorrelativeScanMatcherOptions& o, Make&& make) {
   const LikelihoodGrid& fine = map.fine;
   const CoarseGrid& coarse = map.coarse;
@@ -254,9 +256,8 @@ std::vector<Candidate> BestCoarseCandidates(const CorrelationMap& map,
   }
   std::vector<Candidate> out;
   std::priority_queue<double, std::vector<double>, std::greater<double>> best;  // the n best
-  // make() scores at most its response, the sum times the same factor as a bound's.
   auto beaten = [&](int64_t bound) {
-    return best.size() == n && make(0, 0, 0, static_cast<int>(bound)).response < best.top();
+    return best.size() == n && static_cast<double>(bound) * response_per_sum < best.top();
   };
   int window[kLeafBlock * kLeafBlock];
   while (!open.empty()) {
@@ -513,7 +514,7 @@ MatchResult CorrelativeScanMatcher::Match(const CorrelationMap& map,
     for (int a = -n_coarse_angles; a <= n_coarse_angles; ++a) heading(a, &candidates);
   } else {
     candidates = BestCoarseCandidates(map, coarse_points, guess, half_c, n_coarse_angles,
-                                      n_wanted, o, candidate);
+                                      n_wanted, coarse_norm, o, candidate);
   }
   {
     // Ambiguity: the spread of the near-best coarse responses at the best coarse heading (the

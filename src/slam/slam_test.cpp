@@ -124,15 +124,8 @@ TEST(CorrelativeScanMatcher, BranchAndBoundFindsWhatScoringEveryTranslationFinds
   // guesses near and far from the truth (a far one has many near-equal candidates).
   const auto world = RingWorld();
   std::mt19937 rng(3);
-  CorrelativeScanMatcherOptions o;
-  o.search_window_m = 4.0;
-  o.resolution_m = 0.05;
-  o.coarse_factor = 3;
-  o.coarse_angle_step_rad = 0.01745;
-  o.fine_angle_step_rad = 0.00436;
-  o.smear_sigma_m = 0.05;
-  o.coarse_point_spacing_m = 0.1;
-  o.refine = false;
+  const CorrelativeScanMatcherOptions o = DefaultLoopMatcherOptions();
+  ASSERT_TRUE(o.branch_and_bound);
   CorrelativeScanMatcherOptions exhaustive = o;
   exhaustive.branch_and_bound = false;
   const Pose2 a{-3.7, -2.6, 0.3};

@@ -547,8 +547,9 @@ MatchResult CorrelativeScanMatcher::Match(const CorrelationMap& map,
       result.coarse_covariance /= top.score;
     }
   }
-  const size_t n_best = std::min(candidates.size(), size_t(std::max(1, o.num_coarse_candidates)));
-  // Ties keep the candidate closest to the start of the list (stable and deterministic).
+  const size_t n_best = std::min(candidates.size(), n_wanted);
+  // Equal scores rank by x, y, then yaw: the same order whatever order the list is in (the
+  // branch and bound's is not the exhaustive search's).
   std::partial_sort(candidates.begin(), candidates.begin() + n_best, candidates.end(),
                     [](const Candidate& l, const Candidate& r) {
                       return std::tie(r.score, l.x, l.y, l.yaw) < std::tie(l.score, r.x, r.y, r.yaw);

@@ -152,8 +152,8 @@ class BlockBoundGrid {
       std::copy(a.begin(), a.begin() + width_,
                 rows.begin() + static_cast<size_t>(y + pad) * width_);
     }
-    cells_.resize(rows.size());
-    SlidingMax(rows.data(), cells_.data(), height_ + w_, width_);
+    std::vector<uint8_t> scratch(rows.size());
+    SlidingMax(rows.data(), scratch.data(), height_ + w_, width_);
     cells_.assign(rows.begin(), rows.begin() + static_cast<size_t>(height_) * width_);
   }
 

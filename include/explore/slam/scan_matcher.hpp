@@ -63,10 +63,10 @@ struct CorrelativeScanMatcherOptions {
   double refine_step_tolerance = 1e-3;
   /// The refinement fits the scan thinned to one point per cell of this size (0: all), metres.
   double refine_point_spacing_m = 0.0;
-  /// Windows of 16 or more coarse steps a side (the loop matcher's) are searched by branch and
-  /// bound: blocks of translations bounded from max-pooled grids, only those that can beat the
-  /// num_coarse_candidates-th best scored. The result is that of scoring every translation,
-  /// which false does (the reference).
+  /// Windows of 16 or more coarse translations a side (the loop matcher's) are searched by
+  /// branch and bound: blocks of translations bounded from max-pooled grids, only those that can
+  /// beat the num_coarse_candidates-th best scored. The result is that of scoring every
+  /// translation, which false does (the reference).
   bool branch_and_bound = true;
 };
 

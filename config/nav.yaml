@@ -43,7 +43,7 @@ ompl:
   check_resolution_m: 0.025      # collision checks along edges [m]
   max_cost: 200                  # costlier cells (of 252) count as obstacles
 astar:
-  cost_factor: 3.0               # step cost = length * (1 + cost_factor * cell_cost / 252)
+  cost_factor: 3.0               # step cost = length * (1 + cost_factor * cell_cost / 252), >= 0
   start_escape_radius_m: 0.5     # a start in collision escapes to a free cell this close [m]
   goal_tolerance_m: 0.5          # a goal in collision or unknown moves to a reachable cell this close [m]
   goal_clearance_m: 0.25         # a goal nearer a wall moves (within goal_clearance_radius_m, in sight) to a cell

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <stdexcept>
 #include <tuple>
 
 namespace explore::nav {
@@ -17,6 +18,26 @@ inline float Octile(int dx, int dy) {
   dy = std::abs(dy);
   return dx > dy ? dx + (kSqrt2 - 1.0f) * dy : dy + (kSqrt2 - 1.0f) * dx;
 }
+
+// Per direction k of the step p -> i into a cell, the moves out of i that cannot improve their
+// target j: j == p, or j a straight neighbour of p. The expansion of p that set g(i) also
+// relaxed j, at g(p) + m(j) (a straight step into j, multiplier m >= 1); through i it would
+// cost g(p) + s m(i) + s' m(j) > g(p) + m(j) (step lengths s, s' >= 1). A straight step is
+// legal wherever its target is traversable, so p's step existed whenever i's does. About half
+// the legal moves go. Index 8 (the start, no parent) prunes nothing.
+struct RelaxedByParent {
+  unsigned masks[9] = {};
+  constexpr RelaxedByParent() {
+    for (int k = 0; k < 8; ++k) {
+      for (int m = 0; m < 8; ++m) {
+        const int jx = kMoveDx[k] + kMoveDx[m], jy = kMoveDy[k] + kMoveDy[m];  // j from p
+        const int manhattan = (jx < 0 ? -jx : jx) + (jy < 0 ? -jy : jy);
+        if (manhattan <= 1) masks[k] |= 1u << m;
+      }
+    }
+  }
+};
+constexpr RelaxedByParent kRelaxedByParent;
 
 // True when every cell after the first on the straight segment between the two cells is
 // traversable.
@@ -47,6 +68,8 @@ const char* ToString(PlanStatus status) {
 }
 
 AStarPlanner::AStarPlanner(AStarOptions options) : options_(options) {
+  // Multipliers below 1 would break the heuristic's admissibility and the move pruning.
+  if (!(options_.cost_factor >= 0.0)) throw std::invalid_argument("cost_factor must be >= 0");
   for (int c = 0; c < 256; ++c) {
     step_mult_[c] = static_cast<double>(
         1.0 + options_.cost_factor * std::min(c, static_cast<int>(Costmap::kMaxNonLethal)) /
@@ -221,7 +244,8 @@ bool AStarPlanner::Search(const Costmap& costmap, int start, int goal, PlanResul
     }
     const int y = i / stride, x = i - y * stride;
     const double gi = gs[i];
-    for (unsigned legal = moves[i]; legal != 0; legal &= legal - 1) {
+    for (unsigned legal = moves[i] & ~kRelaxedByParent.masks[parent[i]]; legal != 0;
+         legal &= legal - 1) {
       const int k = __builtin_ctz(legal);
       const int j = i + offs[k];
       const double g = gi + step[k] * step_mult_[cost[j]];

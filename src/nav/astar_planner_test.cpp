@@ -6,6 +6,7 @@
 #include <cmath>
 #include <queue>
 #include <random>
+#include <stdexcept>
 
 namespace explore::nav {
 namespace {
@@ -267,7 +268,8 @@ double PathCost(const Costmap& c, const std::vector<Eigen::Vector2i>& cells, dou
 }
 
 // Dijkstra's cost on maps that mix open space, walls with gaps and inflation costs, from random
-// starts to random goals, and the path returned is a legal one of that cost.
+// starts to random goals, with cost factors 0, 3 and 20, and the path returned is a legal one of
+// that cost.
 TEST(AStar, OptimalBetweenRandomCellsOfInflatedMaps) {
   std::mt19937 rng(5);
   int solved = 0;
@@ -294,9 +296,12 @@ TEST(AStar, OptimalBetweenRandomCellsOfInflatedMaps) {
     const Eigen::Vector2i s(static_cast<int>(rng() % m.width), static_cast<int>(rng() % m.height));
     const Eigen::Vector2i g(static_cast<int>(rng() % m.width), static_cast<int>(rng() % m.height));
     if (!c.Traversable(s.x(), s.y()) || !c.Traversable(g.x(), g.y())) continue;
-    const double factor = AStarOptions().cost_factor;
+    // Steep cost factors too: the pruning of moves the parent relaxed holds for any >= 0.
+    AStarOptions options;
+    options.cost_factor = std::array<double, 3>{0.0, 3.0, 20.0}[(trial / 3) % 3];
+    const double factor = options.cost_factor;
     const double ref = Dijkstra(c, s, g, factor);
-    AStarPlanner planner;
+    AStarPlanner planner(options);
     const PlanResult r = planner.PlanCells(c, s, g);
     if (ref < 0) {
       EXPECT_EQ(r.status, PlanStatus::kNoPath) << trial;
@@ -310,6 +315,12 @@ TEST(AStar, OptimalBetweenRandomCellsOfInflatedMaps) {
     EXPECT_NEAR(PathCost(c, r.cells, factor), ref, 1e-9 * (1.0 + ref)) << trial;
   }
   EXPECT_GT(solved, 250);
+}
+
+TEST(AStar, RejectsANegativeCostFactor) {
+  AStarOptions options;
+  options.cost_factor = -0.5;
+  EXPECT_THROW(AStarPlanner{options}, std::invalid_argument);
 }
 
 }  // namespace

@@ -26,7 +26,7 @@ enum class PlanStatus {
 const char* ToString(PlanStatus status);
 
 struct AStarOptions {
-  double cost_factor = 3.0;           ///< step cost = length * (1 + cost_factor * cost / 252)
+  double cost_factor = 3.0;           ///< step cost = length * (1 + cost_factor * cost / 252), >= 0
   double start_escape_radius_m = 0.5; ///< search this far for a free cell when the start is blocked
   double goal_tolerance_m = 0.5;      ///< move a blocked goal to a reachable cell this close
   /// A goal cell nearer than this to an obstacle (cell centre to obstacle cell, metres) moves

@@ -46,7 +46,8 @@ episode:
   step_limit: 50             # decisions per episode, then truncation [steps]; a world's explore.step_limit > 0 wins; chosen: thesis gives none, ~3x what a good policy needs on complex
 
 learner:                     # D3QN (table 3.4), PER (table 3.5)
-  gamma: 0.90                # discount (table 3.4)
+  gamma: 0.90                # discount (table 3.4), per decision
+  discount_length_m: 0.0     # > 0: gamma again per this many metres driven in a step, gamma^(1 + L / this) (semi-MDP; a step's value then falls with its length, not only with the count of steps); 0: per decision only, as the thesis [m]
   lr: 0.001                  # Adam learning rate (table 3.4; the optimiser is chosen: the thesis names none)
   epsilon_start: 0.5         # table 3.4
   epsilon_final: 0.05        # table 3.4, reached after num_training steps (eq. 3.13)

@@ -127,13 +127,14 @@ def test_learn_starts_after_learning_starts_and_copies_the_target_every_update_s
     assert results[-1]["loss"] >= 0 and results[-1]["epsilon"] == agent.epsilon
 
 
-@pytest.mark.parametrize("loss", ["mse", "huber"])
-def test_the_loss_is_the_is_weighted_td_loss_of_the_sampled_batch(loss):
-    agent = D3QNAgent(small_cfg(learning_starts=4, batch_size=4, loss=loss), 4, (3, 16, 16), 0)
+@pytest.mark.parametrize("loss,ell", [("mse", 0.0), ("huber", 0.0), ("mse", 2.0)])
+def test_the_loss_is_the_is_weighted_td_loss_of_the_sampled_batch(loss, ell):
+    cfg = small_cfg(learning_starts=4, batch_size=4, loss=loss, discount_length_m=ell)
+    agent = D3QNAgent(cfg, 4, (3, 16, 16), 0)
     rng = np.random.default_rng(1)
     for t in range(6):
         s = rng.integers(0, 256, (3, 16, 16), dtype=np.uint8)
-        agent.store(s, t % 4, float(t) - 2, s[::-1].copy(), terminated=t == 3, truncated=False)
+        agent.store(s, t % 4, float(t) - 2, s[::-1].copy(), t == 3, False, length_m=float(t))
     agent.replay.update_priorities(np.arange(6), np.arange(6.0))  # unequal IS weights
     online, target = copy.deepcopy(agent.online), copy.deepcopy(agent.target)
     seen = []
@@ -149,7 +150,8 @@ def test_the_loss_is_the_is_weighted_td_loss_of_the_sampled_batch(loss):
             target(s2),
             torch.from_numpy(b.rewards).float(),
             torch.from_numpy(b.terminated).float(),
-            0.9,
+            # gamma per decision, or per decision and per ell metres of the step's t metres
+            torch.tensor([0.9 ** (1 + (i / ell if ell else 0)) for i in b.indices.tolist()]),
         )
         td = y - q
         per = td**2 if loss == "mse" else torch.where(td.abs() < 1, 0.5 * td**2, td.abs() - 0.5)
@@ -158,3 +160,24 @@ def test_the_loss_is_the_is_weighted_td_loss_of_the_sampled_batch(loss):
     assert stats["loss"] == pytest.approx(float(expected), rel=1e-5)
     new_p = (np.abs(td.numpy()) + 1e-4) ** 0.6
     np.testing.assert_allclose(agent.replay.priorities()[b.indices], new_p, rtol=1e-5)
+
+
+def test_double_dqn_target_takes_one_gamma_per_sample():
+    q = torch.tensor([[1.0, 2.0], [3.0, 1.0]])
+    y = double_dqn_target(q, q, torch.zeros(2), torch.zeros(2), torch.tensor([0.5, 0.25]))
+    torch.testing.assert_close(y, torch.tensor([0.5 * 2.0, 0.25 * 3.0]))
+
+
+def test_the_semi_mdp_discount_counts_metres_driven_and_defaults_to_one_decision():
+    s = np.zeros((3, 16, 16), np.uint8)
+    per_decision = D3QNAgent(small_cfg(), n_actions=4, in_shape=(3, 16, 16), seed=0)
+    per_decision.store(s, 0, 1.0, s + 1, terminated=False, truncated=False, length_m=12.0)
+    per_metre = D3QNAgent(small_cfg(discount_length_m=4.0), 4, (3, 16, 16), seed=0)
+    per_metre.store(s, 0, 1.0, s + 1, terminated=False, truncated=False, length_m=12.0)
+    per_metre.store(s + 1, 0, 1.0, s + 2, terminated=False, truncated=False, length_m=-1.0)
+    assert per_decision.replay.record[0, 4].view(np.float64) == 1.0
+    # gamma^(1 + 12 / 4): the 12 m step is discounted like one decision plus three 4 m trips.
+    np.testing.assert_array_equal(per_metre.replay.record[:2, 4].view(np.float64), [4.0, 1.0])
+    batch = per_metre.replay.sample(2, 1.0)
+    expected = np.where(batch.indices == 0, 4.0, 1.0)
+    np.testing.assert_array_equal(batch.discount_steps, expected)

@@ -132,3 +132,15 @@ def test_state_dict_round_trip_continues_identically():
     rb.add(state(1), 0, 0.0, state(2), False)
     copy.add(state(1), 0, 0.0, state(2), False)
     np.testing.assert_array_equal(rb.slot, copy.slot)
+
+
+def test_a_buffer_saved_before_the_discount_exponent_loads_with_one_decision_per_step():
+    rb = PrioritizedReplay(8, SHAPE, alpha=1.0, eps=0.0, seed=0)
+    for i in range(4):
+        rb.add(state(i), i, float(i), state(i + 1), terminated=False, discount_steps=2.5)
+    old = rb.state_dict()
+    old["record"] = old["record"][:, :4].clone()  # the 4-column rows of older checkpoints
+    copy = PrioritizedReplay(8, SHAPE, alpha=1.0, eps=0.0, seed=0)
+    copy.load_state_dict(old)
+    np.testing.assert_array_equal(copy.sample(4, 1.0).discount_steps, np.ones(4))
+    np.testing.assert_array_equal(rb.sample(4, 1.0).discount_steps, np.full(4, 2.5))

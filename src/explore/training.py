@@ -268,7 +268,13 @@ class Run:
             self.on_decision(self, slot.episode, slot.state, action, info)
         if self.training:
             self.agent.store(
-                slot.state, action, result.reward, next_state, result.terminated, result.truncated
+                slot.state,
+                action,
+                result.reward,
+                next_state,
+                result.terminated,
+                result.truncated,
+                result.length_m,
             )
             stats = self.agent.learn()
             if stats is not None:

@@ -19,7 +19,7 @@ learner, free of ROS so the ROS node and the in-process environment share one im
     res = step_reward(cfg, grid, new_grid, resolution, target=target, nav="succeeded",
                       length_m=L, rotation_rad=R, rho=rho, completion_ratio=completion_ratio(
                       cfg, world), step=t, step_limit=step_limit(cfg))
-    agent.store(s, a, res.reward, s2, res.terminated, res.truncated)
+    agent.store(s, a, res.reward, s2, res.terminated, res.truncated, res.length_m)
     stats = agent.learn()                                    # None until learning starts
     save_checkpoint(run_dir / "checkpoint.pt", agent); load_checkpoint(path, agent)
 

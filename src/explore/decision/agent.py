@@ -4,12 +4,14 @@
   epsilon_final over num_training stored steps (eq. 3.13, in closed form). With a mask, only
   valid actions are drawn or argmaxed (an all-false mask is ignored).
 - learn: one gradient step on a PER batch. Target (eq. 3.15, Double DQN): the online net picks
-  a' = argmax Q(s', a'; theta), the target net evaluates it, y = r + gamma (1 - terminated)
+  a' = argmax Q(s', a'; theta), the target net evaluates it, y = r + gamma_t (1 - terminated)
   Q(s', a'; theta^-). Only termination stops the bootstrap: a step-limit truncation keeps it,
-  since the state after a time limit still has a future. Loss: IS-weighted squared TD error
-  (eq. 3.15's MSE) or Huber, then gradient-norm clipping, new priorities |delta|, and a target
-  copy every update_steps learn steps. beta rises linearly from beta_init to 1 (eq. 3.14).
-  The target argmax is not masked (the thesis learns low values for invalid actions instead).
+  since the state after a time limit still has a future. gamma_t = gamma per decision, or with
+  learner.discount_length_m > 0 gamma^(1 + L / discount_length_m) for a step that drove L m.
+  Loss: IS-weighted squared TD error (eq. 3.15's MSE) or Huber, then gradient-norm clipping,
+  new priorities |delta|, and a target copy every update_steps learn steps. beta rises
+  linearly from beta_init to 1 (eq. 3.14). The target argmax is not masked (the thesis learns
+  low values for invalid actions instead).
 - state_dict holds everything needed to continue exactly: both nets, the optimiser, the replay
   buffer, counters (which fix epsilon and beta) and the RNG states (the agent's own and the
   global python, numpy and torch ones).
@@ -42,9 +44,10 @@ def double_dqn_target(
     q_next_target: torch.Tensor,
     rewards: torch.Tensor,
     terminated: torch.Tensor,
-    gamma: float,
+    gamma: float | torch.Tensor,
 ) -> torch.Tensor:
-    """y = r + gamma (1 - terminated) Q_target(s', argmax_a' Q_online(s', a')), eq. 3.15."""
+    """y = r + gamma (1 - terminated) Q_target(s', argmax_a' Q_online(s', a')), eq. 3.15;
+    gamma a scalar or one per sample."""
     a_next = q_next_online.argmax(dim=1, keepdim=True)
     q_next = q_next_target.gather(1, a_next).squeeze(1)
     return rewards + gamma * (1.0 - terminated) * q_next
@@ -113,10 +116,20 @@ class D3QNAgent:
         next_state: np.ndarray,
         terminated: bool,
         truncated: bool,
+        length_m: float = 0.0,
     ) -> None:
-        """Add a transition to the replay buffer (at max priority) and advance the clock."""
-        self.replay.add(state, action, reward, next_state, terminated, truncated)
+        """Add a transition to the replay buffer (at max priority) and advance the clock.
+        length_m: distance the step drove [m], for the semi-MDP discount."""
+        self.replay.add(
+            state, action, reward, next_state, terminated, truncated, self.discount_steps(length_m)
+        )
         self.steps += 1
+
+    def discount_steps(self, length_m: float) -> float:
+        """The exponent of gamma for a step that drove length_m: 1 per decision, plus
+        length_m / discount_length_m when that is set."""
+        ell = self.cfg.learner.discount_length_m
+        return 1.0 + max(0.0, length_m) / ell if ell > 0.0 else 1.0
 
     def learn(self) -> dict[str, float] | None:
         """One gradient step if it is time (learning_starts, learn_every); its figures or None."""
@@ -130,10 +143,11 @@ class D3QNAgent:
         r = torch.from_numpy(batch.rewards).float()
         term = torch.from_numpy(batch.terminated).float()
         w = torch.from_numpy(batch.weights).float()
+        gamma = lc.gamma ** torch.from_numpy(batch.discount_steps).float()
 
         q = self.online(s).gather(1, a[:, None]).squeeze(1)
         with torch.no_grad():
-            y = double_dqn_target(self.online(s2), self.target(s2), r, term, lc.gamma)
+            y = double_dqn_target(self.online(s2), self.target(s2), r, term, gamma)
         td = y - q
         if lc.loss == "mse":
             per_sample = td.pow(2)

@@ -93,7 +93,11 @@ class EpisodeConfig:
 class LearnerConfig:
     """D3QN (table 3.4) and PER (table 3.5) hyperparameters."""
 
-    gamma: float = 0.90  # discount factor
+    gamma: float = 0.90  # discount factor, per decision
+    # > 0: gamma also once per this many metres a step drove, gamma^(1 + L / discount_length_m)
+    # (a semi-MDP discount: a long trip is discounted like the short ones it replaces, so the
+    # return stops favouring few long steps); 0: per decision only, as the thesis [m]
+    discount_length_m: float = 0.0
     lr: float = 0.001  # Adam learning rate
     epsilon_start: float = 0.5  # epsilon-greedy, linear decay by eq. 3.13
     epsilon_final: float = 0.05

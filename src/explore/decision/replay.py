@@ -12,8 +12,9 @@
 - States are stored once, as uint8, in a ring of state slots: a transition (s, a, r, s') keeps
   only the slot of s, and s' is always the next slot. Consecutive transitions of an episode
   share their state (s' of one is s of the next), so an episode of T steps stores T + 1 states,
-  and a batch is one gather of 32 adjacent (s, s') slot pairs. Slot, action, reward and terminated
-  share one int64 row per transition (reward and terminated as float64 bits): one more gather.
+  and a batch is one gather of 32 adjacent (s, s') slot pairs. Slot, action, reward, terminated
+  and the discount exponent share one int64 row per transition (the last three as float64
+  bits): one more gather.
 
 Speed (tools/bench_per.py, 100k transitions of (3, 64, 64)): copying the 32 pairs (768 KiB from
 a 1.2 GB store) takes ~90 us of the ~130 us per sample + update, at the machine's memory
@@ -105,6 +106,10 @@ class SumTree:
         return j, p, float(p_min)
 
 
+# Per transition: slot, action, reward, terminated, discount exponent.
+RECORD_COLUMNS = 5
+
+
 @dataclass
 class Batch:
     """A sampled mini-batch. Arrays are views into the buffer: the next sample overwrites them."""
@@ -115,6 +120,7 @@ class Batch:
     actions: np.ndarray  # [B] int64
     rewards: np.ndarray  # [B] float64
     terminated: np.ndarray  # [B] float64, 1 where s' is terminal (no bootstrap)
+    discount_steps: np.ndarray  # [B] float64, the exponent of gamma for the step
     weights: np.ndarray  # [B] float64, IS weights, max 1
 
 
@@ -154,8 +160,8 @@ class PrioritizedReplay:
         self._out = np.zeros((0, self._rows.shape[1]), np.uint8)  # batch buffer, reused
         self._pair = np.array([0, 1])
         # One row per transition, one gather per batch: state slot of s (s' is slot + 1),
-        # action, and the float64 bits of reward and terminated.
-        self.record = np.zeros((capacity, 4), np.int64)
+        # action, and the float64 bits of reward, terminated and the discount exponent.
+        self.record = np.zeros((capacity, RECORD_COLUMNS), np.int64)
         self._record_f = self.record.view(np.float64)
         self.slot = self.record[:, 0]
         self.actions = self.record[:, 1]
@@ -191,8 +197,10 @@ class PrioritizedReplay:
         next_state: np.ndarray,
         terminated: bool,
         truncated: bool = False,
+        discount_steps: float = 1.0,
     ) -> int:
-        """Store a transition at the current max priority; returns its index."""
+        """Store a transition at the current max priority; returns its index. discount_steps:
+        the exponent of gamma from s to s' (1 = one decision)."""
         if self._size == self.capacity:
             self._evict_oldest()
         q = self._open
@@ -210,7 +218,7 @@ class PrioritizedReplay:
 
         i = self._next
         self.record[i, :2] = (s_slot, action)
-        self._record_f[i, 2:] = (reward, float(terminated))
+        self._record_f[i, 2:] = (reward, float(terminated), discount_steps)
         self.tree.set_one(i, self.max_priority)
         self._next = (i + 1) % self.capacity
         self._size += 1
@@ -241,6 +249,7 @@ class PrioritizedReplay:
             actions=rec[:, 1],
             rewards=recf[:, 2],
             terminated=recf[:, 3],
+            discount_steps=recf[:, 4],
             weights=p,
         )
 
@@ -287,7 +296,10 @@ class PrioritizedReplay:
                 f"{shape[0]}/{shape[1]}/{shape[2]}"
             )
         self.states[: d["high"]] = d["states"].numpy()
-        self.record[:] = d["record"].numpy()
+        record = d["record"].numpy()
+        self.record[:, : record.shape[1]] = record
+        if record.shape[1] < RECORD_COLUMNS:  # saved before the discount exponent: 1 decision
+            self._record_f[:, 4] = 1.0
         self.tree.set(np.arange(self.capacity), d["priorities"].numpy())
         self.max_priority = float(d["max_priority"])
         self._next, self._size = int(d["next"]), int(d["size"])

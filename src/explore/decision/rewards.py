@@ -140,6 +140,7 @@ class StepResult:
     entropy_reduction: float  # [nat m^2]
     known_gain: int  # cells
     path_cost: float  # S of this step
+    length_m: float = 0.0  # distance driven in this step [m]
 
 
 def step_reward(
@@ -199,4 +200,4 @@ def step_reward(
     else:
         raise ValueError(f"reward.kind: unknown '{rc.kind}' (entropy, known_points)")
     truncated = not terminated and step + 1 >= step_limit
-    return StepResult(float(reward), terminated, truncated, outcome, d_h, d_known, cost)
+    return StepResult(float(reward), terminated, truncated, outcome, d_h, d_known, cost, length_m)

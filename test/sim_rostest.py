@@ -32,6 +32,7 @@ class SimLockstepTest(unittest.TestCase):
         cls.truth: Odometry | None = None
         cls.odom: Odometry | None = None
         cls.bumper_front = False
+        cls.bumper_stamp = -1.0
         cls.cmd = Twist()
         cls.ack = rospy.Publisher("/sim_test/scan_ack", Header, queue_size=10)
         cls.cmd_pub = rospy.Publisher("/cmd_vel", Twist, queue_size=10)
@@ -40,6 +41,13 @@ class SimLockstepTest(unittest.TestCase):
         rospy.Subscriber("/odom", Odometry, cls.on_odom, queue_size=100)
         rospy.Subscriber("/bumper", Bumper, cls.on_bumper, queue_size=100)
         rospy.wait_for_service("/explore_sim/reset", timeout=30)
+        # The lockstep runs a test in well under a second of wall time: a /cmd_vel connection
+        # that comes up 0.1 s late misses the whole drive, so the tests start once it is up.
+        wall_end = time.monotonic() + 30.0
+        while cls.cmd_pub.get_num_connections() < 1 or cls.ack.get_num_connections() < 1:
+            if time.monotonic() > wall_end:
+                raise RuntimeError("explore_sim did not subscribe to /cmd_vel and the scan ack")
+            time.sleep(0.01)
         cls.reset = rospy.ServiceProxy("/explore_sim/reset", ResetSim)
         cls.load_world = rospy.ServiceProxy("/explore_sim/load_world", LoadWorld)
 
@@ -65,8 +73,10 @@ class SimLockstepTest(unittest.TestCase):
 
     @classmethod
     def on_bumper(cls, msg: Bumper) -> None:
-        if msg.front:
-            cls.bumper_front = True
+        with cls.lock:
+            if msg.front:
+                cls.bumper_front = True
+            cls.bumper_stamp = msg.header.stamp.to_sec()
 
     def wait_scans(self, n: int, timeout_s: float = 30.0) -> list[float]:
         with self.lock:
@@ -80,21 +90,23 @@ class SimLockstepTest(unittest.TestCase):
         self.fail(f"fewer than {n} scans in {timeout_s} s")
 
     def wait_fresh(self, stamp: float, timeout_s: float = 10.0) -> None:
-        """Waits (wall time) until /ground_truth and /odom have delivered messages stamped at or
-        after stamp: their subscriber threads may lag the scan thread that drives the lockstep."""
+        """Waits (wall time) until /ground_truth, /odom and /bumper (sent with every scan) have
+        delivered messages stamped at or after stamp: their subscriber threads may lag the scan
+        thread that drives the lockstep."""
         wall_end = time.monotonic() + timeout_s
         while time.monotonic() < wall_end:
             with self.lock:
-                truth, odom = self.truth, self.odom
+                truth, odom, bumper_stamp = self.truth, self.odom, self.bumper_stamp
             if (
                 truth is not None
                 and odom is not None
                 and truth.header.stamp.to_sec() >= stamp - 1e-9
                 and odom.header.stamp.to_sec() >= stamp - 1e-9
+                and bumper_stamp >= stamp - 1e-9
             ):
                 return
             time.sleep(0.01)
-        self.fail(f"no /ground_truth and /odom at {stamp} s within {timeout_s} s")
+        self.fail(f"no /ground_truth, /odom and /bumper at {stamp} s within {timeout_s} s")
 
     def test_1_scans_at_the_lidar_rate_without_gaps(self) -> None:
         stamps = self.wait_scans(40)
@@ -130,13 +142,13 @@ class SimLockstepTest(unittest.TestCase):
         self.wait_scans(2)
         with self.lock:
             SimLockstepTest.max_x = -1e9
-        SimLockstepTest.bumper_front = False
+            SimLockstepTest.bumper_front = False
         SimLockstepTest.cmd = Twist()
         SimLockstepTest.cmd.linear.x = 0.6
         self.wait_scans(40)  # 5 s of sim time: enough to reach the wall 0.9 m away and push
         SimLockstepTest.cmd = Twist()
         self.wait_fresh(self.wait_scans(2)[-1])
-        self.assertTrue(self.bumper_front, "front bumper never raised")
+        self.assertTrue(self.bumper_front, f"front bumper never raised (max x {self.max_x:.3f} m)")
         self.assertLessEqual(self.max_x, WALL_FACE_X - HULL_HALF_LENGTH + 1e-3)
         self.assertGreater(self.max_x, WALL_FACE_X - HULL_HALF_LENGTH - 0.02)
 

@@ -32,7 +32,7 @@ void Costmap::Resize(const grid::GridMap& map) {
   moves_.assign(padded_.size(), 0);
   // Distance and cost of every whole-cell squared distance up to the cap, and one entry past
   // it for everything farther.
-  const float cap = static_cast<float>(options_.inflation_radius_m + resolution_m_);
+  const float cap = static_cast<float>(ReachM() + resolution_m_);
   const double k = options_.cost_scaling_factor, inscribed = options_.inscribed_radius_m;
   const int cap_cells = static_cast<int>(std::ceil(cap / resolution_m_));
   distance_by_sq_.resize(static_cast<size_t>(cap_cells) * cap_cells + 2);
@@ -83,7 +83,7 @@ int64_t Costmap::SetMap(const grid::GridMap& unpadded) {
   }
   if (!same_geometry) return Reinflate(0, 0, width_, height_);
   if (x1 < 0) return 0;
-  const int r = static_cast<int>(std::ceil(options_.inflation_radius_m / resolution_m_)) + 1;
+  const int r = ReachCells();
   return Reinflate(x0 - r, y0 - r, x1 + 1 + r, y1 + 1 + r);
 }
 
@@ -124,7 +124,7 @@ int64_t Costmap::SetScanObstacles(const std::vector<Eigen::Vector2d>& points_m) 
   // A scan's flips lie along the walls in view, often in a few groups metres apart: one
   // window each costs less than one window round them all. The EDT of a window reaches 2r
   // past its flips (the window r, the obstacles that reach it r more).
-  const int r = static_cast<int>(std::ceil(options_.inflation_radius_m / resolution_m_)) + 1;
+  const int r = ReachCells();
   MergeBoxes(&flipped, 2 * r);
   int64_t recomputed = 0;
   for (const CellBox& f : flipped) {
@@ -164,7 +164,7 @@ int64_t Costmap::Reinflate(int x0, int y0, int x1, int y1) {
   y1 = std::min(height_, y1);
   if (x0 >= x1 || y0 >= y1) return 0;
   // Obstacles that can reach the window lie within r cells of it.
-  const int r = static_cast<int>(std::ceil(options_.inflation_radius_m / resolution_m_)) + 1;
+  const int r = ReachCells();
   const int ex0 = std::max(0, x0 - r), ey0 = std::max(0, y0 - r);
   const int ex1 = std::min(width_, x1 + r), ey1 = std::min(height_, y1 + r);
   const int ew = ex1 - ex0, eh = ey1 - ey0;

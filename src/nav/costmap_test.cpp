@@ -41,6 +41,23 @@ TEST(Costmap, InflatesWithTheCostmap2dProfile) {
   EXPECT_EQ(c.cost(0, 0), 0);
 }
 
+// An inflation radius below the inscribed one (no soft costs): the footprint's zone stays
+// blocked and everything beyond it is free, not blocked for want of a distance.
+TEST(Costmap, NoInflationKeepsOnlyTheInscribedZone) {
+  grid::GridMap m = EmptyMap(41, 41, 0.05);
+  m.cells[20 * 41 + 20] = 100;
+  CostmapOptions o;
+  o.inscribed_radius_m = 0.09;
+  o.inflation_radius_m = 0.0;
+  Costmap c(o);
+  c.SetMap(m);
+  EXPECT_EQ(c.cost(20, 20), Costmap::kLethal);
+  EXPECT_EQ(c.cost(22, 20), Costmap::kInscribed);  // 0.075 m clear
+  EXPECT_EQ(c.cost(23, 20), 0);                    // 0.125 m clear
+  EXPECT_EQ(c.cost(0, 0), 0);
+  EXPECT_TRUE(c.Traversable(30, 30));
+}
+
 TEST(Costmap, UnknownCellsFollowTheOption) {
   grid::GridMap m = EmptyMap(10, 10, 0.1);
   m.cells[55] = -1;

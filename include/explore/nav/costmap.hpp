@@ -4,6 +4,8 @@
 
 #include <Eigen/Core>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <vector>
 
@@ -103,6 +105,13 @@ class Costmap {
   int64_t Reinflate(int x0, int y0, int x1, int y1);
   /// Recomputes padded_moves() of the map cells in [x0, x1) x [y0, y1) (clamped to the map).
   void UpdateMoves(int x0, int y0, int x1, int y1);
+  /// How far an obstacle's cost reaches, m: the inflation radius, or the inscribed radius
+  /// where that is larger (a costmap without inflation still keeps the footprint clear).
+  double ReachM() const {
+    return std::max(options_.inflation_radius_m, options_.inscribed_radius_m);
+  }
+  /// ReachM in whole cells, plus one.
+  int ReachCells() const { return static_cast<int>(std::ceil(ReachM() / resolution_m_)) + 1; }
   bool Blocking(size_t i) const { return static_layer_[i] == kLethal || scan_layer_[i] != 0; }
 
   CostmapOptions options_;

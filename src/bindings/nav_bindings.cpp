@@ -85,7 +85,22 @@ void BindNav(py::module_& m) {
       .def("plan", &AStarPlanner::Plan, py::arg("costmap"), py::arg("start_m"), py::arg("goal_m"),
            py::call_guard<py::gil_scoped_release>())
       .def("plan_cells", &AStarPlanner::PlanCells, py::arg("costmap"), py::arg("start"),
-           py::arg("goal"), py::call_guard<py::gil_scoped_release>());
+           py::arg("goal"), py::call_guard<py::gil_scoped_release>())
+      .def(
+          "costs_from",
+          [](AStarPlanner& planner, const Costmap& costmap, const Eigen::Vector2i& start) {
+            std::vector<float> costs;
+            {
+              py::gil_scoped_release release;
+              costs = planner.CostsFrom(costmap, start);
+            }
+            py::array_t<float> a({costmap.height(), costmap.width()});
+            std::copy(costs.begin(), costs.end(), a.mutable_data());
+            return a;
+          },
+          py::arg("costmap"), py::arg("start"),
+          "float32 [height, width]: Dijkstra costs from a map cell (x, y), cell lengths; inf "
+          "where unreachable");
 
   py::class_<nav::OmplOptions>(m, "OmplOptions")
       .def(py::init<>())

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 #include <tuple>
 
@@ -110,6 +111,12 @@ std::vector<int> AStarPlanner::TraversableNear(const Costmap& costmap, int cx, i
   return out;
 }
 
+int AStarPlanner::StartCell(const Costmap& costmap, Eigen::Vector2i start) const {
+  if (costmap.Traversable(start.x(), start.y())) return costmap.Index(start.x(), start.y());
+  const auto near = TraversableNear(costmap, start.x(), start.y(), options_.start_escape_radius_m);
+  return near.empty() ? -1 : near.front();
+}
+
 PlanResult AStarPlanner::PlanCells(const Costmap& costmap, Eigen::Vector2i start,
                                    Eigen::Vector2i goal) {
   PlanResult result;
@@ -121,16 +128,12 @@ PlanResult AStarPlanner::PlanCells(const Costmap& costmap, Eigen::Vector2i start
     result.status = PlanStatus::kGoalOutOfMap;
     return result;
   }
-  int s = costmap.Index(start.x(), start.y());
-  if (!costmap.Traversable(start.x(), start.y())) {
-    const auto near = TraversableNear(costmap, start.x(), start.y(), options_.start_escape_radius_m);
-    if (near.empty()) {
-      result.status = PlanStatus::kStartBlocked;
-      return result;
-    }
-    s = near.front();
-    result.start_moved = true;
+  const int s = StartCell(costmap, start);
+  if (s < 0) {
+    result.status = PlanStatus::kStartBlocked;
+    return result;
   }
+  result.start_moved = s != costmap.Index(start.x(), start.y());
   const int requested = costmap.Index(goal.x(), goal.y());
   const bool goal_blocked = !costmap.Traversable(goal.x(), goal.y());
   std::vector<int> goals{requested};
@@ -148,7 +151,7 @@ PlanResult AStarPlanner::PlanCells(const Costmap& costmap, Eigen::Vector2i start
     }
     result.goal_moved = goals.front() != requested;
   }
-  if (Search(costmap, s, goals.front(), &result)) {
+  if (Search<true>(costmap, s, goals.front(), &result)) {
     Extract(costmap, goals.front(), &result);
     return result;
   }
@@ -168,6 +171,24 @@ PlanResult AStarPlanner::PlanCells(const Costmap& costmap, Eigen::Vector2i start
   return result;
 }
 
+std::vector<float> AStarPlanner::CostsFrom(const Costmap& costmap, Eigen::Vector2i start) {
+  const int w = costmap.width(), h = costmap.height();
+  std::vector<float> out(static_cast<size_t>(w) * h, std::numeric_limits<float>::infinity());
+  if (!costmap.InBounds(start.x(), start.y())) return out;
+  const int s = StartCell(costmap, start);
+  if (s < 0) return out;
+  PlanResult result;
+  Search<false>(costmap, s, /*goal=*/-1, &result);
+  // Timed out: the cells not yet closed stay at infinity.
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) {
+      const int i = costmap.Index(x, y);
+      if (Closed(i)) out[static_cast<size_t>(y) * w + x] = static_cast<float>(g_[i]);
+    }
+  }
+  return out;
+}
+
 namespace {
 // Buckets of the open list, in cell lengths of f. Narrower buckets hold fewer cells out of order
 // (fewer re-expansions), wider ones cost fewer empty-bucket steps; 0.5 was the fastest on the
@@ -175,6 +196,7 @@ namespace {
 constexpr double kBucketWidth = 0.5;
 }  // namespace
 
+template <bool kHeuristic>
 bool AStarPlanner::Search(const Costmap& costmap, int start, int goal, PlanResult* result) {
   const int stride = costmap.padded_stride();
   const size_t n = static_cast<size_t>(stride) * (costmap.height() + 2);
@@ -202,7 +224,10 @@ bool AStarPlanner::Search(const Costmap& costmap, int start, int goal, PlanResul
     offs[k] = kMoveDy[k] * stride + kMoveDx[k];
     step[k] = k < 4 ? 1.0 : kSqrt2d;
   }
-  auto h = [&](int x, int y) { return static_cast<double>(Octile(x - gx, y - gy)); };
+  // Without a heuristic this is Dijkstra: it closes every cell it can reach.
+  auto h = [&](int x, int y) {
+    return kHeuristic ? static_cast<double>(Octile(x - gx, y - gy)) : 0.0;
+  };
 
   // The open list is a bucket queue, not a heap: cells within one bucket (f within
   // kBucketWidth) expand in any order, so a cell can close with a cost that a cell of the same

@@ -317,6 +317,60 @@ TEST(AStar, OptimalBetweenRandomCellsOfInflatedMaps) {
   EXPECT_GT(solved, 250);
 }
 
+// Dijkstra's cost from one cell to every cell, +inf where the reference finds no path; a
+// blocked start escapes to a free cell near it, and one with none leaves everything +inf.
+TEST(AStar, CostsFromEqualDijkstraToEveryCell) {
+  std::mt19937 rng(8);
+  for (int trial = 0; trial < 20; ++trial) {
+    grid::GridMap m;
+    m.width = 12 + static_cast<int>(rng() % 20);
+    m.height = 10 + static_cast<int>(rng() % 20);
+    m.resolution_m = 0.05;
+    m.cells.resize(static_cast<size_t>(m.width) * m.height);
+    for (auto& v : m.cells) v = (rng() % 100) < 25 ? 100 : 0;
+    CostmapOptions o;
+    o.inflation_radius_m = trial % 2 ? 0.0 : 0.2;
+    o.inscribed_radius_m = 0.0;
+    Costmap c(o);
+    c.SetMap(m);
+    const Eigen::Vector2i s(static_cast<int>(rng() % m.width), static_cast<int>(rng() % m.height));
+    if (!c.Traversable(s.x(), s.y())) continue;
+    AStarOptions options;
+    options.cost_factor = trial % 3 ? 3.0 : 0.0;
+    AStarPlanner planner(options);
+    const std::vector<float> costs = planner.CostsFrom(c, s);
+    ASSERT_EQ(costs.size(), m.cells.size());
+    for (int y = 0; y < m.height; ++y) {
+      for (int x = 0; x < m.width; ++x) {
+        const double ref = s == Eigen::Vector2i(x, y) ? 0.0
+                           : c.Traversable(x, y)
+                               ? Dijkstra(c, s, {x, y}, options.cost_factor)
+                               : -1.0;
+        const float got = costs[static_cast<size_t>(y) * m.width + x];
+        if (ref < 0) {
+          EXPECT_TRUE(std::isinf(got)) << trial << " " << x << "," << y;
+        } else {
+          EXPECT_NEAR(got, ref, 1e-5 * (1.0 + ref)) << trial << " " << x << "," << y;
+        }
+      }
+    }
+  }
+  // A start in a wall escapes to the nearest free cell (the first of equals by index: the one
+  // below); with no free cell near, everything stays +inf.
+  Costmap c(Bare());
+  c.SetMap(FromRows({"....", "#...", "....", "...."}));  // the '#' is cell (0, 2)
+  AStarOptions options;
+  options.start_escape_radius_m = 1.0;
+  AStarPlanner planner(options);
+  const std::vector<float> costs = planner.CostsFrom(c, {0, 2});
+  EXPECT_FLOAT_EQ(costs[1 * 4 + 0], 0.0f);
+  EXPECT_FLOAT_EQ(costs[1 * 4 + 1], 1.0f);
+  EXPECT_TRUE(std::isinf(costs[2 * 4 + 0]));
+  Costmap walls(Bare());
+  walls.SetMap(FromRows({"####", "####"}));
+  for (float v : planner.CostsFrom(walls, {1, 1})) EXPECT_TRUE(std::isinf(v));
+}
+
 TEST(AStar, RejectsANegativeCostFactor) {
   AStarOptions options;
   options.cost_factor = -0.5;

@@ -66,18 +66,28 @@ class AStarPlanner {
   /// Plans between map cells.
   PlanResult PlanCells(const Costmap& costmap, Eigen::Vector2i start, Eigen::Vector2i goal);
 
+  /// Dijkstra from a map cell over the same moves and step costs as a plan: the cost of the
+  /// cheapest path to every map cell, row-major [height * width], in cell lengths (times the
+  /// resolution: metres when cost_factor is 0); +inf where no path leads or the time budget ran
+  /// out first. A blocked start escapes as in PlanCells; with no free cell near, all +inf.
+  std::vector<float> CostsFrom(const Costmap& costmap, Eigen::Vector2i start);
+
   const AStarOptions& options() const { return options_; }
 
  private:
   /// A* from start to goal (padded indices); true when the goal was reached, with its optimal
   /// cost. On failure the whole component of the start is closed, each cell with its optimal
-  /// cost.
+  /// cost. kHeuristic false: Dijkstra (goal -1 closes the whole component).
+  template <bool kHeuristic>
   bool Search(const Costmap& costmap, int start, int goal, PlanResult* result);
   /// Traversable cells within radius_m of a cell (padded indices), nearest first; with
   /// clearance_m > 0 the cells at least that far from obstacles and in sight of the cell come
   /// first (nearest first), then the others unless clear_only.
   std::vector<int> TraversableNear(const Costmap& costmap, int cx, int cy, double radius_m,
                                    double clearance_m = 0.0, bool clear_only = false) const;
+  /// The padded index a search starts from: the cell itself, or (blocked) the nearest
+  /// traversable cell within start_escape_radius_m; -1 when there is none.
+  int StartCell(const Costmap& costmap, Eigen::Vector2i start) const;
   void Extract(const Costmap& costmap, int goal, PlanResult* result) const;
   bool Closed(int i) const { return state_[i] == closed_stamp_; }
 

@@ -23,6 +23,9 @@ actions:                     # action grid (3.3.2, eq. 3.3, 3.16, 3.17), validit
   mask_invalid: false        # mask invalid actions when acting; false = thesis (learned from the -1 rewards)
   frontier_targets_only: false # with mask_invalid: act only on valid targets within frontier_radius_m of a frontier (all valid ones when none is); chosen: off = thesis
   spent_gain_nat_m2: 0.1     # a goal reached this episode that revealed less is not valid again (greedy policies loop between such goals otherwise) [nat m^2]; chosen: 40 cells of 0.05 m turned from unknown to known, 1/10 of what the least useful informative step gains; 0 = off (thesis)
+  frontier_min_size_m: 0.0   # with frontier_targets_only: only frontier clusters (8-connected) at least this long count [m]; walls drawn with gaps border unknown space no robot enters in short frontiers; chosen: 0 = every frontier cell (the shipped generalist acts with 0.75, explore_lite's min_frontier_size)
+  frontier_targets_known: false # with frontier_targets_only: unknown targets (valid by frontier_radius_m) are not frontier targets (behind a wall's gap no path leads to them); chosen: off
+  distance_cost_per_m: 0.0   # acting greedily, rank targets by Q - this x the path length to them through known free space [1/m]; the Q-map cannot see the robot from a target beyond its receptive field; learning never sees it; chosen: 0 = off (thesis)
 
 reward:                      # eq. 3.5-3.12
   kind: entropy              # entropy (eq. 3.8) | known_points (eq. 3.9)

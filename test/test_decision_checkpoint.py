@@ -203,6 +203,7 @@ def test_an_agent_policy_masks_by_its_own_config_not_the_hosts():
     episode = SimpleNamespace(
         cfg=host,
         acting_mask=lambda valid_only: only if valid_only else np.ones(5, bool),
+        acting_bias=lambda cost_per_m: None,
         state=lambda: np.zeros(SHAPE, np.uint8),
         actions=SimpleNamespace(goal=lambda i, pose: (float(i), 0.0, 0.0)),
         obs=SimpleNamespace(pose=(0.0, 0.0, 0.0)),
@@ -248,3 +249,11 @@ def test_a_size_free_checkpoint_brings_its_window_and_frontier_targets(tmp_path)
         "state.window_size_m": [25.6, 25.6],
         "state.input_size_px": 32,
     }
+    # Acting settings written into a checkpoint come with it; off ones stay the host's.
+    trained_cfg.actions.frontier_min_size_m = 0.75
+    trained_cfg.actions.distance_cost_per_m = 0.01
+    path = save_policy(tmp_path / "q2.pt", D3QNAgent(trained_cfg, 256, (3, 32, 32), seed=1))
+    overrides = checkpoint_overrides(path)
+    assert overrides["actions.frontier_min_size_m"] == 0.75
+    assert overrides["actions.distance_cost_per_m"] == 0.01
+    assert "actions.frontier_targets_known" not in overrides

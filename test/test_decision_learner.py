@@ -99,6 +99,13 @@ def test_act_respects_the_mask_and_greedy_takes_the_masked_argmax():
     assert agent.act(s, mask, greedy=True) == [1, 4][int(q[4] > q[1])]
     assert agent.act(s, greedy=True) == int(np.argmax(q))
     assert agent.act(s, np.zeros(6, bool), greedy=True) == int(np.argmax(q))  # all-false: ignored
+    # A host's bias moves the greedy choice, within the mask.
+    bias = np.zeros(6)
+    bias[[1, 4][int(q[4] <= q[1])]] = 1e3
+    assert agent.act(s, mask, greedy=True, bias=bias) == [1, 4][int(q[4] <= q[1])]
+    assert agent.act(s, mask, greedy=True, bias=np.full(6, -5.0)) == [1, 4][int(q[4] > q[1])]
+    bias[0] = 1e6  # masked out: never chosen
+    assert agent.act(s, mask, greedy=True, bias=bias) in (1, 4)
 
 
 def test_truncation_bootstraps_and_termination_does_not():

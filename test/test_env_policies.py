@@ -8,7 +8,7 @@ import pytest
 
 from explore.decision import AgentConfig
 from explore.env import ExploreEnv
-from explore.exploration import Episode, MapView, NavResult, Observation
+from explore.exploration import Episode, MapView, NavResult, Observation, path_lengths_m
 from explore.policies import FrontierPolicy, NearestFrontierPolicy, find_frontiers
 
 
@@ -164,3 +164,69 @@ def test_frontier_targets_only_narrows_the_valid_targets_and_falls_back_to_all()
     assert np.array_equal(ep.valid_mask(), valid & near)
     ep.spent[valid & near] = True  # every frontier target spent: all other valid ones remain
     assert np.array_equal(ep.valid_mask(), valid & ~near)
+
+
+def test_frontier_targets_narrowed_to_long_frontiers_and_known_cells() -> None:
+    cfg = small_cfg()
+    cfg.actions.frontier_targets_only = True
+    g = hand_map()
+    g[-2, 2:12] = -1  # the 1.0 m strip two cells deep, so action points lie in it
+    ep = Episode(cfg, StandStill(g))
+    ep.start()
+    pts = ep.actions.points
+
+    def targets() -> set[tuple[float, float]]:
+        return {tuple(np.round(pts[i], 6)) for i in np.flatnonzero(ep.valid_mask())}
+
+    # Under the strip (x 0.2-1.2 m): the free points 0.3 m below its frontier, and the
+    # unknown points in it that eq. 3.10's radius makes valid (not the one 0.14 m from the
+    # wall at its end).
+    xs = (0.3, 0.7, 1.1)
+    assert targets() == {(x, 1.5) for x in xs} | {(0.3, 1.9), (0.7, 1.9)}
+    cfg.actions.frontier_targets_known = True
+    assert targets() == {(x, 1.5) for x in xs}
+    # The strip's frontier: 12 cells of 0.1 m (under it and beside its two ends).
+    cfg.actions.frontier_min_size_m = 1.2
+    assert targets() == {(x, 1.5) for x in xs}
+    cfg.actions.frontier_min_size_m = 1.25  # too short: no frontier target, every valid one
+    m = ep.obs.map
+    assert np.array_equal(ep.valid_mask(), ep.actions.valid_mask(m.grid, 0.1, m.origin_xy_m))
+
+
+def test_path_lengths_run_through_known_free_space_around_walls() -> None:
+    # 3 x 2 m, walled; an inner wall at x 1.5 m from the bottom up to y 1.4 m; the top right
+    # unknown.
+    g = np.zeros((20, 30), np.int8)
+    g[0, :] = g[-1, :] = g[:, 0] = g[:, -1] = 100
+    g[:14, 15] = 100
+    g[10:, 25:29] = -1
+    view = MapView(g, 0.1, (0.0, 0.0))
+    d = path_lengths_m(view, (0.55, 0.55), occupied_threshold=50)
+    assert d[5, 5] == 0.0
+    assert d[5, 9] == pytest.approx(0.4, abs=1e-6)  # 4 cells straight along x
+    assert d[9, 9] == pytest.approx(0.4 * math.sqrt(2), abs=1e-6)  # 4 diagonal steps
+    # Beyond the inner wall: around its top end, at least the straight lines through the
+    # wall's corner (1.55, 1.45) m, 2.38 m, where straight across is 1.5 m.
+    corner = math.hypot(1.55 - 0.55, 1.45 - 0.55) + math.hypot(2.05 - 1.55, 1.45 - 0.55)
+    assert corner < d[5, 20] < corner + 0.5
+    assert np.isinf(d[15, 27])  # unknown
+    assert np.isinf(d[5, 15])  # the wall
+
+
+def test_acting_bias_charges_the_path_length_and_ranks_unreachable_targets_last() -> None:
+    cfg = small_cfg()
+    ep = Episode(cfg, StandStill(hand_map()))
+    ep.start()
+    assert ep.acting_bias(0.0) is None  # off
+    d = ep.target_distances_m()
+    bias = ep.acting_bias(0.5)
+    reachable = np.isfinite(d)
+    assert reachable.any() and (~reachable).any()  # walls, unknown and the padding
+    assert np.allclose(bias[reachable], -0.5 * d[reachable])
+    assert bias[~reachable].max() < bias[reachable].min()
+    # A point on the robot's row of cells (0.5 m is cell 5; 0.3 m, by floating point, cell 2).
+    i = ep.actions.index(1.1, 0.3)
+    x, y = ep.actions.points[i]
+    dx, dy = math.floor(x / 0.1) - 5, math.floor(y / 0.1) - 5
+    octile = max(abs(dx), abs(dy)) + (math.sqrt(2) - 1) * min(abs(dx), abs(dy))
+    assert d[i] == pytest.approx(0.1 * octile, abs=1e-6)

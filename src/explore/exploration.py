@@ -174,6 +174,28 @@ def reachable_free_area_m2(
     return float(np.count_nonzero(labels == labels[row, col]) * resolution_m**2)
 
 
+def path_lengths_m(
+    view: MapView, from_xy_m: Sequence[float], occupied_threshold: int
+) -> np.ndarray:
+    """float32 [H, W]: the length of the shortest path from a map-frame point to every cell
+    through known free cells, by the planner's 8-connected moves with the footprint's clearance
+    (nav's costmap defaults) [m]; inf where none leads (unknown space, another component)."""
+    from explore import _core
+
+    options = _core.CostmapOptions()
+    options.unknown_is_traversable = False
+    options.inflation_radius_m = 0.0  # lengths, not costs
+    options.occupied_threshold = occupied_threshold
+    costmap = _core.Costmap(options)
+    costmap.set_map(_core.GridMap(view.grid, view.resolution_m, *view.origin_xy_m))
+    planner_options = _core.AStarOptions()
+    planner_options.cost_factor = 0.0
+    planner_options.time_budget_s = 0.0
+    res, (ox, oy) = view.resolution_m, view.origin_xy_m
+    start = np.array([math.floor((from_xy_m[0] - ox) / res), math.floor((from_xy_m[1] - oy) / res)])
+    return _core.AStarPlanner(planner_options).costs_from(costmap, start) * np.float32(res)
+
+
 class Episode:
     """The decision loop's bookkeeping for one backend; see the module docstring."""
 
@@ -233,6 +255,33 @@ class Episode:
         """bool [n]: what a greedy host lets an agent pick: valid targets only, or (for an agent
         trained without masks) every action that is not spent."""
         return self.valid_mask() if valid_only else ~self.spent
+
+    def target_distances_m(self) -> np.ndarray:
+        """float [n]: path length from the robot to each action point through known free space
+        (path_lengths_m) [m]; inf where none leads."""
+        m = self.obs.map
+        lengths = path_lengths_m(m, self.obs.pose[:2], self.cfg.grid.occupied_threshold)
+        p = self.actions.points
+        col = np.floor((p[:, 0] - m.origin_xy_m[0]) / m.resolution_m).astype(np.int64)
+        row = np.floor((p[:, 1] - m.origin_xy_m[1]) / m.resolution_m).astype(np.int64)
+        on = (col >= 0) & (col < m.grid.shape[1]) & (row >= 0) & (row < m.grid.shape[0])
+        out = np.full(len(p), np.inf)
+        out[on] = lengths[row[on], col[on]]
+        return out
+
+    def acting_bias(self, cost_per_m: float) -> np.ndarray | None:
+        """float [n]: what a greedy host adds to Q, -cost_per_m x target_distances_m (the
+        agent's ActionConfig.distance_cost_per_m); a target no path leads to ranks as if it lay
+        beyond the farthest one that has a path, by its straight-line distance. None for 0."""
+        cost = cost_per_m
+        if cost <= 0:
+            return None
+        d = self.target_distances_m()
+        reachable = np.isfinite(d)
+        p, pose = self.actions.points, self.obs.pose
+        straight = np.hypot(p[:, 0] - pose[0], p[:, 1] - pose[1])
+        farthest = d[reachable].max() if reachable.any() else 0.0
+        return -cost * np.where(reachable, d, farthest + straight)
 
     def rho(self) -> float | None:
         if self.truth_area_m2 is None:

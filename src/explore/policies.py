@@ -175,7 +175,8 @@ class AgentPolicy:
 
     def goal(self, episode: Episode) -> Goal | None:
         mask = episode.acting_mask(self.agent.cfg.actions.mask_invalid)
-        action = self.agent.act(episode.state(), mask, greedy=True)
+        bias = episode.acting_bias(self.agent.cfg.actions.distance_cost_per_m)
+        action = self.agent.act(episode.state(), mask, greedy=True, bias=bias)
         return episode.actions.goal(action, episode.obs.pose)
 
     def feedback(self, goal: Goal, info: dict) -> None:

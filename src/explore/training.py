@@ -233,7 +233,8 @@ class Run:
         valid_only = self.cfg.actions.mask_invalid or self.opt.mode == "deploy"
         exploring = self.training and not valid_only  # epsilon-greedy over every action
         mask = None if exploring else slot.episode.acting_mask(valid_only)
-        return self.agent.act(slot.state, mask, greedy=not self.training)
+        bias = None if exploring else slot.episode.acting_bias(self.cfg.actions.distance_cost_per_m)
+        return self.agent.act(slot.state, mask, greedy=not self.training, bias=bias)
 
     def _decide(self, slot: _Slot) -> None:
         action = self._act(slot)

@@ -25,7 +25,7 @@ import numpy as np
 from scipy.ndimage import distance_transform_edt
 
 from explore.decision.config import AgentConfig
-from explore.decision.state import Window, frontier_cells
+from explore.decision.state import Window, frontier_cells, long_frontiers
 
 VALID, UNKNOWN, OBSTACLE = 0, 1, 2  # target classes of classify()
 TARGET_NAMES = {VALID: "valid", UNKNOWN: "unknown", OBSTACLE: "obstacle"}
@@ -142,27 +142,35 @@ class ActionSpace:
             d_occ = distance_transform_edt(~occupied) * resolution_m
             status[d_occ[r, c] <= a.obstacle_clearance_m] = OBSTACLE
         if a.frontier_radius_m > 0 or frontier_needed:
-            d_fr = self._frontier_distance(grid, resolution_m, origin_xy_m, within_window)
-            if d_fr is not None:
+            frontier = self._frontier(grid, resolution_m, origin_xy_m, within_window)
+            if frontier.any():
+                d_fr = distance_transform_edt(~frontier) * resolution_m
                 near[on] = d_fr[r, c] <= a.frontier_radius_m
                 if a.frontier_radius_m > 0:
                     status[(status == UNKNOWN) & near[on]] = VALID
+            if frontier_needed and a.frontier_min_size_m > 0:
+                large = long_frontiers(frontier, resolution_m, a.frontier_min_size_m)
+                near[on] &= (
+                    distance_transform_edt(~large)[r, c] * resolution_m <= a.frontier_radius_m
+                    if large.any()
+                    else False
+                )
+            if frontier_needed and a.frontier_targets_known:
+                near[on] &= known
         out[on] = status
         if within_window:
             out[~self.window.in_area(points[:, 0], points[:, 1])] = OBSTACLE
         return out, near
 
-    def _frontier_distance(
+    def _frontier(
         self,
         grid: np.ndarray,
         resolution_m: float,
         origin_xy_m: Sequence[float],
         within_window: bool,
-    ) -> np.ndarray | None:
-        """Per cell, the distance to the nearest frontier cell [m]; None without frontiers."""
+    ) -> np.ndarray:
+        """bool [H, W]: the frontier cells (of the window's area when within_window)."""
         window = self.window if within_window else None
-        thr = self.cfg.grid.occupied_threshold
-        frontier = frontier_cells(grid, thr, resolution_m, origin_xy_m, window)
-        if not frontier.any():
-            return None
-        return distance_transform_edt(~frontier) * resolution_m
+        return frontier_cells(
+            grid, self.cfg.grid.occupied_threshold, resolution_m, origin_xy_m, window
+        )

@@ -95,8 +95,16 @@ class D3QNAgent:
         """Q(s, .) of the online net, float32 [n_actions]."""
         return self.online(torch.from_numpy(np.ascontiguousarray(state))[None])[0].numpy()
 
-    def act(self, state: np.ndarray, mask: np.ndarray | None = None, greedy: bool = False) -> int:
-        """An action index: epsilon-greedy, or greedy; only where mask is True if given."""
+    def act(
+        self,
+        state: np.ndarray,
+        mask: np.ndarray | None = None,
+        greedy: bool = False,
+        bias: np.ndarray | None = None,
+    ) -> int:
+        """An action index: epsilon-greedy, or greedy; only where mask is True if given. bias
+        (float [n_actions], finite) is added to Q for the greedy choice only (a host's cost
+        of reaching each target, see ActionConfig.distance_cost_per_m); learning never sees it."""
         if mask is not None and not mask.any():
             mask = None
         if not greedy and self.rng.random() < self.epsilon:
@@ -104,6 +112,8 @@ class D3QNAgent:
                 return int(self.rng.integers(self.n_actions))
             return int(self.rng.choice(np.flatnonzero(mask)))
         q = self.q_values(state)
+        if bias is not None:
+            q = q + bias
         if mask is not None:
             q = np.where(mask, q, -np.inf)
         return int(np.argmax(q))

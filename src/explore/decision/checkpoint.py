@@ -114,6 +114,11 @@ def checkpoint_overrides(path: Path | str) -> dict[str, Any]:
         # every target may be run either way.
         if actions.get("frontier_targets_only"):
             out["actions.frontier_targets_only"] = True
+        # How its targets are narrowed and ranked, where the checkpoint says (a shipped model
+        # carries the acting it was evaluated with).
+        for key in ("frontier_min_size_m", "frontier_targets_known", "distance_cost_per_m"):
+            if actions.get(key):
+                out[f"actions.{key}"] = actions[key]
         state = saved.get("state") or {}
         if size_agnostic(out["network"]) and "window_size_m" in state:
             out["state.window_size_m"] = list(state["window_size_m"])
@@ -135,7 +140,14 @@ def _differences(saved: Any, current: Any, prefix: str = "") -> list[str]:
 # What the network's input and output mean: a checkpoint is usable only where these match.
 MODEL_CONFIG_KEYS = ("network", "grid", "state", "actions")
 # Keys of `actions` that say how a host acts on the Q-values, not what they mean.
-ACTING_KEYS = ("mask_invalid", "spent_gain_nat_m2", "frontier_targets_only")
+ACTING_KEYS = (
+    "mask_invalid",
+    "spent_gain_nat_m2",
+    "frontier_targets_only",
+    "frontier_min_size_m",
+    "frontier_targets_known",
+    "distance_cost_per_m",
+)
 # Keys of `state` that say where the host puts the window, not what a pixel means.
 STATE_ACTING_KEYS = ("window_follows_robot",)
 

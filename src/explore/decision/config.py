@@ -58,6 +58,19 @@ class ActionConfig:
     # until the episode ends (a greedy policy on a state that did not change would pick it
     # forever). 0 = off (thesis) [nat m^2]
     spent_gain_nat_m2: float = 0.1
+    # With frontier_targets_only: only 8-connected frontier clusters at least this long count
+    # (cells x resolution, as the frontier baseline's min_frontier_size_m). A wall that the SLAM
+    # grid draws with gaps borders unknown space no robot enters, in short frontiers. 0 = every
+    # frontier cell [m]
+    frontier_min_size_m: float = 0.0
+    # With frontier_targets_only: targets in unknown cells (valid by frontier_radius_m) are not
+    # frontier targets; behind a gap in a wall they lie where no path leads.
+    frontier_targets_known: bool = False
+    # Acting greedily, targets rank by Q - distance_cost_per_m x the length of the shortest path
+    # to them through known free space (the planner's moves and footprint). The Q-map judges a
+    # target by what lies around it: on a map larger than its receptive field it cannot see
+    # how far the robot is. Learning never sees this term. 0 = off (thesis) [1/m]
+    distance_cost_per_m: float = 0.0
 
 
 @dataclass

@@ -30,6 +30,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+from scipy import ndimage
 
 from explore.decision.config import AgentConfig
 
@@ -116,6 +117,17 @@ def frontier_cells(
     free = (grid >= 0) & (grid < occupied_threshold)
     near = unknown[:-2, 1:-1] | unknown[2:, 1:-1] | unknown[1:-1, :-2] | unknown[1:-1, 2:]
     return free & near
+
+
+def long_frontiers(frontier: np.ndarray, resolution_m: float, min_size_m: float) -> np.ndarray:
+    """The cells of frontier (bool [H, W]) in 8-connected clusters at least min_size_m long,
+    measured as cells x resolution (explore_lite's measure)."""
+    labels, n = ndimage.label(frontier, structure=np.ones((3, 3), bool))
+    if n == 0:
+        return np.zeros_like(frontier)
+    keep = np.bincount(labels.ravel()) * resolution_m >= min_size_m
+    keep[0] = False  # the background
+    return keep[labels]
 
 
 def _axis_samples(

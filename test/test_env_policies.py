@@ -230,3 +230,27 @@ def test_acting_bias_charges_the_path_length_and_ranks_unreachable_targets_last(
     dx, dy = math.floor(x / 0.1) - 5, math.floor(y / 0.1) - 5
     octile = max(abs(dx), abs(dy)) + (math.sqrt(2) - 1) * min(abs(dx), abs(dy))
     assert d[i] == pytest.approx(0.1 * octile, abs=1e-6)
+
+
+class Fails(MapOnly):
+    """MapOnly whose every goal is aborted where the robot stands."""
+
+    def navigate(self, goal):
+        return NavResult("failed", "no_path", 0.0, 0.0, 1.0), self.reset()
+
+
+@pytest.mark.parametrize("radius", [0.0, 0.5])
+def test_a_failed_goal_spends_the_action_points_around_it(radius: float) -> None:
+    cfg = small_cfg()
+    cfg.actions.failed_goal_radius_m = radius
+    ep = Episode(cfg, Fails(hand_map()))
+    ep.start()
+    valid = ep.valid_mask()
+    a = ep.actions.index(1.1, 1.1)
+    assert valid[a]
+    ep.step(a)
+    pts = ep.actions.points
+    around = (np.hypot(pts[:, 0] - 1.1, pts[:, 1] - 1.1) <= radius) & (radius > 0)
+    # 0.5 m: the point and its 4 straight neighbours 0.4 m away (diagonals are 0.57 m).
+    assert around.sum() == (5 if radius else 0)
+    assert np.array_equal(ep.valid_mask(), valid & ~around)

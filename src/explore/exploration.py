@@ -344,6 +344,12 @@ class Episode:
         if reached and result.entropy_reduction < gain and self.window.in_area(*goal[:2]):
             self.spent[self.actions.index(goal[0], goal[1])] = True
             self.spent_xy.append((goal[0], goal[1]))
+        radius = self.cfg.actions.failed_goal_radius_m
+        if target == "valid" and nav.status != "succeeded" and radius > 0:
+            p = self.actions.points
+            around = np.hypot(p[:, 0] - goal[0], p[:, 1] - goal[1]) <= radius
+            self.spent |= around
+            self.spent_xy += [(float(x), float(y)) for x, y in p[around]]
         if self.cfg.state.window_follows_robot:
             self._follow_robot()
         info = self.metrics(rho) | {

@@ -116,7 +116,13 @@ def checkpoint_overrides(path: Path | str) -> dict[str, Any]:
             out["actions.frontier_targets_only"] = True
         # How its targets are narrowed and ranked, where the checkpoint says (a shipped model
         # carries the acting it was evaluated with).
-        for key in ("frontier_min_size_m", "frontier_targets_known", "distance_cost_per_m"):
+        keys = (
+            "frontier_min_size_m",
+            "frontier_targets_known",
+            "distance_cost_per_m",
+            "failed_goal_radius_m",
+        )
+        for key in keys:
             if actions.get(key):
                 out[f"actions.{key}"] = actions[key]
         state = saved.get("state") or {}
@@ -147,6 +153,7 @@ ACTING_KEYS = (
     "frontier_min_size_m",
     "frontier_targets_known",
     "distance_cost_per_m",
+    "failed_goal_radius_m",
 )
 # Keys of `state` that say where the host puts the window, not what a pixel means.
 STATE_ACTING_KEYS = ("window_follows_robot",)

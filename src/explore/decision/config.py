@@ -63,6 +63,11 @@ class ActionConfig:
     # grid draws with gaps borders unknown space no robot enters, in short frontiers. 0 = every
     # frontier cell [m]
     frontier_min_size_m: float = 0.0
+    # A goal whose navigation failed (aborted, collision) spends every action point within this
+    # radius for the episode, as explore_lite blacklists failed goals (the frontier baseline's
+    # blacklist_radius_m is 0.5). Training ends an episode on a failure, so only hosts that go
+    # on after one see it. 0 = off (thesis) [m]
+    failed_goal_radius_m: float = 0.0
     # With frontier_targets_only: targets in unknown cells (valid by frontier_radius_m) are not
     # frontier targets; behind a gap in a wall they lie where no path leads.
     frontier_targets_known: bool = False

@@ -261,27 +261,20 @@ class Episode:
         (path_lengths_m) [m]; inf where none leads."""
         m = self.obs.map
         lengths = path_lengths_m(m, self.obs.pose[:2], self.cfg.grid.occupied_threshold)
-        p = self.actions.points
-        col = np.floor((p[:, 0] - m.origin_xy_m[0]) / m.resolution_m).astype(np.int64)
-        row = np.floor((p[:, 1] - m.origin_xy_m[1]) / m.resolution_m).astype(np.int64)
-        on = (col >= 0) & (col < m.grid.shape[1]) & (row >= 0) & (row < m.grid.shape[0])
-        out = np.full(len(p), np.inf)
-        out[on] = lengths[row[on], col[on]]
-        return out
+        return self.actions.values_at_points(lengths, m.resolution_m, m.origin_xy_m, np.inf)
 
     def acting_bias(self, cost_per_m: float) -> np.ndarray | None:
         """float [n]: what a greedy host adds to Q, -cost_per_m x target_distances_m (the
         agent's ActionConfig.distance_cost_per_m); a target no path leads to ranks as if it lay
         beyond the farthest one that has a path, by its straight-line distance. None for 0."""
-        cost = cost_per_m
-        if cost <= 0:
+        if cost_per_m <= 0:
             return None
         d = self.target_distances_m()
         reachable = np.isfinite(d)
         p, pose = self.actions.points, self.obs.pose
         straight = np.hypot(p[:, 0] - pose[0], p[:, 1] - pose[1])
         farthest = d[reachable].max() if reachable.any() else 0.0
-        return -cost * np.where(reachable, d, farthest + straight)
+        return -cost_per_m * np.where(reachable, d, farthest + straight)
 
     def rho(self) -> float | None:
         if self.truth_area_m2 is None:

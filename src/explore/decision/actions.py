@@ -31,6 +31,17 @@ VALID, UNKNOWN, OBSTACLE = 0, 1, 2  # target classes of classify()
 TARGET_NAMES = {VALID: "valid", UNKNOWN: "unknown", OBSTACLE: "obstacle"}
 
 
+def point_cells(
+    points: np.ndarray, shape: tuple[int, ...], resolution_m: float, origin_xy_m: Sequence[float]
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(row, col, on): the cell of each map-frame point [m] of points [n, 2] on a grid of shape
+    (H, W), and whether it lies on the grid."""
+    col = np.floor((points[:, 0] - origin_xy_m[0]) / resolution_m).astype(np.int64)
+    row = np.floor((points[:, 1] - origin_xy_m[1]) / resolution_m).astype(np.int64)
+    on = (col >= 0) & (col < shape[1]) & (row >= 0) & (row < shape[0])
+    return row, col, on
+
+
 class ActionSpace:
     """Goal points over a Window; see the module docstring."""
 
@@ -92,6 +103,16 @@ class ActionSpace:
         policies that do not use the action grid); otherwise they are padding (obstacle)."""
         return self._classify(points, grid, resolution_m, origin_xy_m, within_window, False)[0]
 
+    def values_at_points(
+        self, values: np.ndarray, resolution_m: float, origin_xy_m: Sequence[float], fill: float
+    ) -> np.ndarray:
+        """float [n]: a per-cell array [H, W] of a grid read at each action point; fill where
+        the point lies beyond the grid."""
+        row, col, on = point_cells(self.points, values.shape, resolution_m, origin_xy_m)
+        out = np.full(self.n, fill, np.float64)
+        out[on] = values[row[on], col[on]]
+        return out
+
     def valid_mask(
         self, grid: np.ndarray, resolution_m: float, origin_xy_m: Sequence[float]
     ) -> np.ndarray:
@@ -129,9 +150,7 @@ class ActionSpace:
         points = np.asarray(points, np.float64).reshape(-1, 2)
         out = np.full(len(points), UNKNOWN, np.int8)
         near = np.zeros(len(points), bool)
-        col = np.floor((points[:, 0] - origin_xy_m[0]) / resolution_m).astype(np.int64)
-        row = np.floor((points[:, 1] - origin_xy_m[1]) / resolution_m).astype(np.int64)
-        on = (col >= 0) & (col < grid.shape[1]) & (row >= 0) & (row < grid.shape[0])
+        row, col, on = point_cells(points, grid.shape, resolution_m, origin_xy_m)
         r, c = row[on], col[on]
         values = grid[r, c]
         known = values >= 0
@@ -150,11 +169,11 @@ class ActionSpace:
                     status[(status == UNKNOWN) & near[on]] = VALID
             if frontier_needed and a.frontier_min_size_m > 0:
                 large = long_frontiers(frontier, resolution_m, a.frontier_min_size_m)
-                near[on] &= (
-                    distance_transform_edt(~large)[r, c] * resolution_m <= a.frontier_radius_m
-                    if large.any()
-                    else False
-                )
+                if large.any():
+                    d_large = distance_transform_edt(~large)[r, c] * resolution_m
+                    near[on] &= d_large <= a.frontier_radius_m
+                else:
+                    near[:] = False
             if frontier_needed and a.frontier_targets_known:
                 near[on] &= known
         out[on] = status

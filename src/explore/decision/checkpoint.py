@@ -110,20 +110,12 @@ def checkpoint_overrides(path: Path | str) -> dict[str, Any]:
             "network": str(meta["network"]),
             "actions.mask_invalid": bool(actions.get("mask_invalid", False)),
         }
-        # A model that only ever chose frontier targets must keep to them; one that learnt on
-        # every target may be run either way.
-        if actions.get("frontier_targets_only"):
-            out["actions.frontier_targets_only"] = True
-        # How its targets are narrowed and ranked, where the checkpoint says (a shipped model
-        # carries the acting it was evaluated with).
-        keys = (
-            "frontier_min_size_m",
-            "frontier_targets_known",
-            "distance_cost_per_m",
-            "failed_goal_radius_m",
-        )
-        for key in keys:
-            if actions.get(key):
+        # A model that only ever chose frontier targets must keep to them (one that learnt on
+        # every target may be run either way), and how its targets are narrowed and ranked
+        # comes with it where the checkpoint sets it: a shipped model carries the acting it was
+        # evaluated with. Spent goals stay the host's rule.
+        for key in ACTING_KEYS:
+            if key not in ("mask_invalid", "spent_gain_nat_m2") and actions.get(key):
                 out[f"actions.{key}"] = actions[key]
         state = saved.get("state") or {}
         if size_agnostic(out["network"]) and "window_size_m" in state:

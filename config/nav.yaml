@@ -23,6 +23,7 @@ costmap_publish_period_s: 1.0  # ~costmap publishing period [s]
 use_scan_obstacles: true   # mark the live scan's endpoints as obstacles (dynamic obstacles)
 obstacle_range_m: 3.0      # ... only those this close to the laser (costmap_2d obstacle_range; the map holds far walls, TEB looks horizon_m ahead) [m] (0, inf)
 goal_beyond_map_m: 15.0    # goals up to this far past the map edge plan through unknown space (the costmap grows) [m] [0, inf)
+explored_goal_radius_m: 0.0  # > 0: a goal also succeeds ("target explored") once a new map shows its point known with no frontier cell within this: the view an exploration goal is for comes before the robot stands on it (explore_lite moves on as the frontiers change); 0 = drive every goal to its end, as the thesis [m] [0, inf)
 frames:
   map: map
   odom: odom                     # scans are placed by odometry at their stamp under the latest map -> odom

@@ -41,6 +41,9 @@ class ParityTest(unittest.TestCase):
         ros = play(Episode(cfg, RosBackend(params)))
         options = config.load_env_options()
         options.nav.astar.goal_clearance_m = 0.0  # as parity.test sets for explore_nav
+        # parity_explored.test ends goals whose surroundings a map shows explored.
+        explored_radius_m = rospy.get_param("/explore_nav/explored_goal_radius_m", 0.0)
+        options.nav.explored_goal_radius_m = explored_radius_m
         core = play(Episode(cfg, CoreBackend("complex", seed=0, options=options)))
         for i, (r, c) in enumerate(zip(ros, core, strict=False)):
             print(
@@ -74,6 +77,9 @@ class ParityTest(unittest.TestCase):
             delta=0.05 * core[-1]["path_length_m"],
         )
         self.assertAlmostEqual(ros[-1]["rho"], core[-1]["rho"], delta=0.02)
+        if explored_radius_m > 0:
+            for side in (ros, core):
+                self.assertIn("target explored", [s.get("nav_reason") for s in side])
 
 
 if __name__ == "__main__":

@@ -35,6 +35,40 @@ def test_gym_api_on_the_core_backend_is_deterministic_for_a_seed() -> None:
     assert a[0][4] > 0.5  # the first goal is 1.4 m away and was driven to
 
 
+def test_the_core_backend_ends_a_goal_a_map_shows_explored() -> None:
+    from explore import config
+    from explore.env import CoreBackend
+
+    goals = [(2.6, 0.6, 0.0), (4.2, 1.4, 0.0)]  # valid on `complex`, beyond its first map's view
+
+    def drive(radius_m: float) -> list:
+        options = config.load_env_options()
+        options.nav.explored_goal_radius_m = radius_m
+        backend = CoreBackend("complex", seed=0, options=options)
+        backend.reset()
+        return [backend.navigate(goal)[0] for goal in goals]
+
+    full, early = drive(0.0), drive(0.4)
+    assert [n.status for n in full + early] == ["succeeded"] * 4
+    assert all(n.reason.startswith("goal reached") for n in full)
+    assert [n.reason for n in early] == ["target explored"] * 2
+    # The first goal ends on a map after about a metre and a half of its 2.8 m trip.
+    assert early[0].length_m < 0.6 * full[0].length_m
+    assert sum(n.length_m for n in early) < sum(n.length_m for n in full)
+
+
+def test_nav_settings_override_nav_yaml_by_dotted_key() -> None:
+    from explore import config
+
+    o = config.load_env_options(
+        nav_settings=[("explored_goal_radius_m", 0.4), ("astar.cost_factor", 2)]
+    )
+    assert (o.nav.explored_goal_radius_m, o.nav.astar.cost_factor) == (0.4, 2.0)
+    assert config.load_env_options().nav.explored_goal_radius_m == 0.0  # nav.yaml's
+    with pytest.raises(ValueError, match="--nav_set astar.no_such_key"):
+        config.load_env_options(nav_settings=[("astar.no_such_key", 1)])
+
+
 class MapOnly:
     """A backend that only serves a fixed map (policies read nothing else)."""
 

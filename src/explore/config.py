@@ -126,17 +126,41 @@ def load_env_options(
     robot_yaml: Path = CONFIG_DIR / "robot.yaml",
     slam_yaml: Path = SLAM_YAML,
     nav_yaml: Path = NAV_YAML,
+    nav_settings: Sequence[tuple[str, Any]] = (),
 ) -> _core.ExploreEnvOptions:
-    """Options of the in-process backend from the same files the ROS nodes load."""
+    """Options of the in-process backend from the same files the ROS nodes load; nav_settings:
+    (dotted nav.yaml key, value) pairs on top of nav_yaml (the tools' --nav_set)."""
     o = _core.ExploreEnvOptions()
     o.sim = load_simulator_options(sim_yaml, robot_yaml)
     o.slam = load_slam_options(slam_yaml)
     o.nav = load_navigator_options(nav_yaml)
+    for dotted, value in nav_settings:
+        *parents, leaf = dotted.split(".")
+        doc: dict[str, Any] = {leaf: value}
+        for key in reversed(parents):
+            doc = {key: doc}
+        assign_fields(o.nav, doc, f"--nav_set {dotted}")
     slam_doc = read_yaml(slam_yaml)
     o.map_update_interval_s = float(slam_doc.get("map_update_interval_s", o.map_update_interval_s))
     o.map_resolution_m = float(slam_doc.get("map_resolution_m", o.map_resolution_m))
     o.map_latency_s = float(read_yaml(nav_yaml).get("map_latency_s", o.map_latency_s))
     return o
+
+
+def add_nav_settings_argument(parser: Any) -> None:
+    """The tools' repeatable --nav_set KEY=VALUE (nav.yaml overrides for the in-process backend,
+    parsed like --set), collected as a list of (key, value) pairs."""
+    from explore.decision.config import parse_setting
+
+    parser.add_argument(
+        "--nav_set",
+        action="append",
+        type=parse_setting,
+        default=[],
+        metavar="KEY=VALUE",
+        help="core backend: a nav.yaml value, dotted key, YAML value; repeatable. E.g. "
+        "explored_goal_radius_m=0.4 (the ROS graph takes explore_nav's parameters instead)",
+    )
 
 
 def resolve_world(name_or_path: str | Path) -> Path:

@@ -1,5 +1,6 @@
 #include "explore/grid/grid_map.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <map>
 #include <utility>
@@ -25,6 +26,28 @@ int GridMap::CountFree() const {
   int n = 0;
   for (int8_t v : cells) n += (v == kFree);
   return n;
+}
+
+bool TargetExplored(const GridMap& map, double x_m, double y_m, double radius_m,
+                    int occupied_threshold) {
+  int gx, gy;
+  map.WorldToCell(x_m, y_m, &gx, &gy);
+  if (!map.InBounds(gx, gy) || map.at(gx, gy) == GridMap::kUnknown) return false;
+  const double r_cells = radius_m / map.resolution_m;
+  const int r = static_cast<int>(std::floor(r_cells));
+  auto unknown = [&](int x, int y) { return !map.InBounds(x, y) || map.at(x, y) < 0; };
+  for (int y = std::max(0, gy - r); y <= std::min(map.height - 1, gy + r); ++y) {
+    for (int x = std::max(0, gx - r); x <= std::min(map.width - 1, gx + r); ++x) {
+      if ((x - gx) * (x - gx) + (y - gy) * (y - gy) > r_cells * r_cells) continue;
+      const int8_t v = map.at(x, y);
+      const bool free = v >= 0 && v < occupied_threshold;
+      if (free && (unknown(x + 1, y) || unknown(x - 1, y) || unknown(x, y + 1) ||
+                   unknown(x, y - 1))) {
+        return false;
+      }
+    }
+  }
+  return true;
 }
 
 namespace {

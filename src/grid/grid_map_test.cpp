@@ -61,6 +61,39 @@ TEST(MergeBlockingCells, CoversExactlyTheBlockingCells) {
   }
 }
 
+TEST(TargetExplored, NoFrontierCellWithinTheRadius) {
+  // The only frontier cell is (5, 2): free, beside the unknown (6, 2). Occupied cells beside
+  // unknown ones are no frontier.
+  const GridMap m = FromRows({
+      "#######",
+      "#.....#",
+      "#.....?",
+      "#.....#",
+      "#######",
+  });
+  EXPECT_TRUE(TargetExplored(m, 1.5, 2.5, 3.9, 65));    // (1, 2): 4 cells from it
+  EXPECT_FALSE(TargetExplored(m, 1.5, 2.5, 4.0, 65));
+  EXPECT_TRUE(TargetExplored(m, 5.5, 3.5, 0.9, 65));    // (5, 3): a diagonal away, sqrt 2 > 0.9
+  EXPECT_FALSE(TargetExplored(m, 5.5, 3.5, 1.0, 65));
+  EXPECT_FALSE(TargetExplored(m, 6.5, 2.5, 0.0, 65));   // the unknown cell itself
+  EXPECT_FALSE(TargetExplored(m, 9.5, 2.5, 10.0, 65));  // beyond the grid
+}
+
+TEST(TargetExplored, ThresholdAndGridEdge) {
+  GridMap m = FromRows({
+      "#######",
+      "#.....?",
+      "#######",
+  });
+  m.cells[1 * m.width + 5] = 50;  // (5, 1), beside the unknown cell: free below 65 only
+  EXPECT_TRUE(TargetExplored(m, 1.5, 1.5, 10.0, 50));
+  EXPECT_FALSE(TargetExplored(m, 1.5, 1.5, 10.0, 65));
+  // Beyond the grid is unknown: a free edge cell is a frontier cell.
+  const GridMap open = FromRows({"...", "...", "..."});
+  EXPECT_TRUE(TargetExplored(open, 1.5, 1.5, 0.5, 65));
+  EXPECT_FALSE(TargetExplored(open, 1.5, 1.5, 1.0, 65));
+}
+
 TEST(GridMap, WorldToCellUsesOrigin) {
   GridMap m = FromRows({"...", "..."}, 0.1);
   m.origin_x_m = -1.0;

@@ -44,6 +44,9 @@ void Validate(const NavigatorOptions& o) {
     throw std::invalid_argument("global_planner must be astar or ompl, not " + o.global_planner);
   }
   if (!(o.goal_beyond_map_m >= 0.0)) throw std::invalid_argument("goal_beyond_map_m must be >= 0");
+  if (!(o.explored_goal_radius_m >= 0.0)) {
+    throw std::invalid_argument("explored_goal_radius_m must be >= 0");
+  }
   if (!(o.obstacle_range_m > 0.0)) throw std::invalid_argument("obstacle_range_m must be > 0");
   if (!(o.oscillation_timeout_s >= 0.0)) {
     throw std::invalid_argument("oscillation_timeout_s must be >= 0");
@@ -66,6 +69,7 @@ Navigator::Navigator(NavigatorOptions options)
 void Navigator::SetMap(const grid::GridMap& map) {
   map_ = map;
   has_map_ = true;
+  if (goal_) goal_->new_map = true;
   UpdateCostmap();
 }
 
@@ -204,6 +208,16 @@ CycleResult Navigator::Cycle(double now_s, const Pose2& robot, const Twist2& vel
   }
   if (options_.goal_timeout_s > 0.0 && now_s - goal_->start_s > options_.goal_timeout_s) {
     return Abort("timed_out");
+  }
+  if (options_.explored_goal_radius_m > 0.0 && goal_->new_map) {
+    goal_->new_map = false;
+    if (grid::TargetExplored(map_, goal_->pose.x, goal_->pose.y, options_.explored_goal_radius_m,
+                             options_.costmap.occupied_threshold)) {
+      goal_.reset();
+      result.state = GoalState::kSucceeded;
+      result.message = "target explored";
+      return result;
+    }
   }
   const bool replan_due = goal_->path.empty() || !goal_->last_plan_s ||
                           now_s < *goal_->last_plan_s ||

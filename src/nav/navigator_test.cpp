@@ -80,6 +80,45 @@ TEST(Navigator, ReachesAGoalAndGoesIdle) {
   EXPECT_EQ(nav.Cycle(t, robot, {}, false).state, GoalState::kIdle);
 }
 
+TEST(Navigator, AGoalAMapShowsExploredSucceedsEarly) {
+  // Unknown from x = 3.5 m on: frontier cells at x = 3.45-3.5 m, 3 cells from the goal's cell.
+  grid::GridMap partial = Room(false);
+  for (int y = 2; y < partial.height - 2; ++y) {
+    for (int x = 70; x < partial.width - 2; ++x) {
+      partial.cells[static_cast<size_t>(y) * partial.width + x] = grid::GridMap::kUnknown;
+    }
+  }
+  NavigatorOptions o = Options();
+  o.explored_goal_radius_m = 0.4;
+  Navigator nav(o);
+  nav.SetMap(Room(false));
+  Pose2 robot{0.5, 1.0, 0.0};
+  double t = 0.0;
+  nav.SetGoal({3.3, 1.4, 0.0}, t);
+  // The map from before the goal is not checked, and one with a frontier 0.15 m from the goal
+  // does not end it.
+  EXPECT_EQ(Drive(nav, &robot, &t, 10).state, GoalState::kActive);
+  nav.SetMap(partial);
+  EXPECT_EQ(Drive(nav, &robot, &t, 10).state, GoalState::kActive);
+  // The next map shows none: the goal ends at once, metres short of it.
+  nav.SetMap(Room(false));
+  const CycleResult r = nav.Cycle(t, robot, {}, false);
+  EXPECT_EQ(r.state, GoalState::kSucceeded);
+  EXPECT_EQ(r.message, "target explored");
+  EXPECT_GT(std::hypot(3.3 - robot.x, 1.4 - robot.y), 1.0);
+  EXPECT_FALSE(nav.active());
+
+  // A radius short of the frontier: the partial map ends the goal too.
+  o.explored_goal_radius_m = 0.1;
+  Navigator near(o);
+  near.SetMap(Room(false));
+  robot = {0.5, 1.0, 0.0};
+  near.SetGoal({3.3, 1.4, 0.0}, t);
+  EXPECT_EQ(Drive(near, &robot, &t, 10).state, GoalState::kActive);
+  near.SetMap(partial);
+  EXPECT_EQ(near.Cycle(t, robot, {}, false).message, "target explored");
+}
+
 TEST(Navigator, TypedAborts) {
   {  // A goal inside a closed box, beyond the goal tolerance: no path.
     NavigatorOptions o = Options();

@@ -126,6 +126,7 @@ nav::NavigatorOptions ReadNavigatorOptions(ParamReader& r, const sim::FootprintO
   EXPLORE_READ(r, "", o, use_scan_obstacles);
   EXPLORE_READ(r, "", o, obstacle_range_m);
   EXPLORE_READ(r, "", o, goal_beyond_map_m);
+  EXPLORE_READ(r, "", o, explored_goal_radius_m);
   nav::Validate(o);
   return o;
 }

@@ -34,6 +34,13 @@ struct GridMap {
   int CountFree() const;
 };
 
+/// True when the cell holding the world point (x_m, y_m) is known and no frontier cell (free:
+/// 0 <= value < occupied_threshold, with an unknown 4-neighbour or one beyond the grid) has its
+/// centre within radius_m of that cell's centre, metres: everything around the point has been
+/// seen. False for a point beyond the grid.
+bool TargetExplored(const GridMap& map, double x_m, double y_m, double radius_m,
+                    int occupied_threshold);
+
 /// The map grown by `cells` unknown cells on every side (same resolution, origin moved).
 GridMap PadMap(const GridMap& map, int cells);
 

@@ -54,6 +54,13 @@ struct NavigatorOptions {
   /// A goal up to this far outside the map is planned to through unknown space (the costmap
   /// grows to cover it); farther ones abort goal_out_of_map, m [0, inf)
   double goal_beyond_map_m = 15.0;
+  /// > 0: a goal also succeeds, "target explored", at the first map since the last check that
+  /// shows its point known with no frontier cell within this (grid::TargetExplored, obstacles
+  /// from costmap.occupied_threshold): an exploration goal's view comes before the robot stands
+  /// on it, and explore_lite moves on as soon as the frontiers change. In the navigator, not
+  /// the decision node, so both backends stop at the same control cycle. m [0, inf); 0 = every
+  /// goal is driven to its end, as the thesis.
+  double explored_goal_radius_m = 0.0;
 };
 
 /// Body-frame command (m/s) that moves the robot at speed_mps away from the nearest obstacle,
@@ -136,6 +143,7 @@ class Navigator {
     bool band_reset = false;         // recovery tried since the last progress
     bool bumped = false;
     bool first_cycle = true;
+    bool new_map = false;           // a map came since explored_goal_radius_m was checked
     bool contact_at_start = false;  // contact since the goal arrived, not yet cleared
     double backoff_until_s = -1.0;  // backing off the last collision until then
     Twist2 backoff_cmd;

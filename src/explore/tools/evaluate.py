@@ -448,6 +448,7 @@ def build_parser() -> argparse.ArgumentParser:
         "With qmap, e.g. state.window_size_m=[64,64] state.input_size_px=320: a window holding "
         "a large world at the trained metres per pixel",
     )
+    config.add_nav_settings_argument(p)
     p.add_argument("--step_limit", type=int, default=60, help="decisions per episode")
     p.add_argument("--path_limit_m", type=float, default=300.0, help="metres per episode")
     p.add_argument(
@@ -495,7 +496,10 @@ def main(argv: list[str] | None = None) -> int:
         print(f"evaluate: {e}", file=sys.stderr)
         return 2
     # The simulator, SLAM and navigation options, read once for every episode of the run.
-    options = config.load_env_options() if args.backend == "core" else None
+    if args.nav_set and args.backend != "core":
+        print("evaluate: --nav_set is for --backend core", file=sys.stderr)
+        return 2
+    options = config.load_env_options(nav_settings=args.nav_set) if args.backend == "core" else None
     raw: dict[str, list] = {}
     with tqdm(total=len(worlds) * args.episodes, disable=args.quiet, unit="episode") as bar:
         if args.backend == "ros":

@@ -65,6 +65,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--agent_config", type=Path, default=config.CONFIG_DIR / "agent.yaml")
     add_settings_argument(p, "E.g. actions.mask_invalid=true")
+    config.add_nav_settings_argument(p)
     p.add_argument("--reward", default="", help="entropy | known_points (default: agent.yaml)")
     p.add_argument("--network", default="", help="thesis_cnn | resnet | qmap (default: agent.yaml)")
     p.add_argument("--seed", type=int, default=0)
@@ -95,15 +96,21 @@ def run_core(args: argparse.Namespace) -> int:
         overrides["reward.kind"] = args.reward
     cfg = load_agent_config(args.agent_config, **overrides)
     worlds = config.resolve_worlds(args.world)
+    env_options = config.load_env_options(nav_settings=args.nav_set)
     if len(worlds) == 1:
         backends = [
-            CoreBackend(worlds[0], start_mode=args.start_mode, seed=args.seed + i)
+            CoreBackend(
+                worlds[0], start_mode=args.start_mode, seed=args.seed + i, options=env_options
+            )
             for i in range(max(1, args.envs))
         ]
     else:  # a world set: each environment draws its own world per episode
         backends = [
             WorldSetBackend(
-                worlds, start_mode=args.start_mode or "random", seed=args.seed + 1000 * i
+                worlds,
+                start_mode=args.start_mode or "random",
+                seed=args.seed + 1000 * i,
+                options=env_options,
             )
             for i in range(max(1, args.envs))
         ]
@@ -132,8 +139,8 @@ def run_core(args: argparse.Namespace) -> int:
 
 
 def run_ros(args: argparse.Namespace) -> int:
-    if args.init_from is not None or args.set:
-        print("train: --init_from and --set are for --backend core", file=sys.stderr)
+    if args.init_from is not None or args.set or args.nav_set:
+        print("train: --init_from, --set and --nav_set are for --backend core", file=sys.stderr)
         return 2
     launch_args = {
         "world_yaml": config.resolve_world(args.world).resolve(),

@@ -39,7 +39,8 @@ void BindEnv(py::module_& m) {
       .def_readwrite("use_scan_obstacles", &NavigatorOptions::use_scan_obstacles)
       .def_readwrite("obstacle_range_m", &NavigatorOptions::obstacle_range_m)
       .def_readwrite("goal_beyond_map_m", &NavigatorOptions::goal_beyond_map_m)
-      .def_readwrite("explored_goal_radius_m", &NavigatorOptions::explored_goal_radius_m);
+      .def_readwrite("explored_goal_radius_m", &NavigatorOptions::explored_goal_radius_m)
+      .def_readwrite("contact_memory_s", &NavigatorOptions::contact_memory_s);
 
   py::class_<ExploreEnvOptions>(m, "ExploreEnvOptions")
       .def(py::init<>())

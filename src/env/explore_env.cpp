@@ -27,6 +27,7 @@ Pose2 ExploreEnv::Reset(sim::StartMode mode, const Pose2& pose, int64_t seed) {
   const Pose2 start = sim_.Reset(mode, pose, seed);
   slam_.Reset();
   navigator_.Cancel();
+  navigator_.ForgetContacts();
   has_map_ = dirty_ = recording_ = bumped_ = false;
   // As the decision node: the first map of the new episode (the first scan is a keyframe);
   // and as explore_nav holds sim time from map_wait_s after a reset until the first goal.

@@ -44,6 +44,7 @@ void Validate(const NavigatorOptions& o) {
     throw std::invalid_argument("global_planner must be astar or ompl, not " + o.global_planner);
   }
   if (!(o.goal_beyond_map_m >= 0.0)) throw std::invalid_argument("goal_beyond_map_m must be >= 0");
+  if (!(o.contact_memory_s >= 0.0)) throw std::invalid_argument("contact_memory_s must be >= 0");
   if (!(o.explored_goal_radius_m >= 0.0)) {
     throw std::invalid_argument("explored_goal_radius_m must be >= 0");
   }
@@ -91,9 +92,25 @@ void Navigator::SetScan(const Pose2& laser_in_map, const std::vector<float>& ran
                         double angle_min_rad, double angle_increment_rad, double range_min_m,
                         double range_max_m) {
   if (!options_.use_scan_obstacles || !has_map_) return;
-  costmap_.SetScanObstacles(ScanEndpoints(laser_in_map, ranges_m, angle_min_rad,
-                                          angle_increment_rad, range_min_m,
-                                          std::min(range_max_m, options_.obstacle_range_m)));
+  scan_points_ = ScanEndpoints(laser_in_map, ranges_m, angle_min_rad, angle_increment_rad,
+                               range_min_m, std::min(range_max_m, options_.obstacle_range_m));
+  UpdateObstacles();
+}
+
+void Navigator::UpdateObstacles() {
+  if (contacts_.empty()) {
+    costmap_.SetScanObstacles(scan_points_);
+    return;
+  }
+  std::vector<Eigen::Vector2d> points = scan_points_;
+  for (const Contact& c : contacts_) points.push_back(c.point);
+  costmap_.SetScanObstacles(points);
+}
+
+void Navigator::ForgetContacts() {
+  if (contacts_.empty()) return;
+  contacts_.clear();
+  if (has_map_) UpdateObstacles();
 }
 
 void Navigator::SetGoal(const Pose2& goal, double now_s) {
@@ -181,6 +198,15 @@ CycleResult Navigator::Cycle(double now_s, const Pose2& robot, const Twist2& vel
   CycleResult result;
   if (!goal_ || !has_map_) return result;
   result.state = GoalState::kActive;
+  // Marks expire; one from the future is from a clock that restarted.
+  const size_t n_contacts = contacts_.size();
+  contacts_.erase(std::remove_if(contacts_.begin(), contacts_.end(),
+                                 [&](const Contact& c) {
+                                   return now_s < c.time_s ||
+                                          now_s - c.time_s > options_.contact_memory_s;
+                                 }),
+                  contacts_.end());
+  if (contacts_.size() != n_contacts) UpdateObstacles();
   // Contact present when the goal arrives (the last goal ended against a wall) is no new
   // collision: the robot may back away from it. Contact once it has cleared is one.
   if (goal_->first_cycle) {
@@ -204,6 +230,16 @@ CycleResult Navigator::Cycle(double now_s, const Pose2& robot, const Twist2& vel
   goal_->bumped = goal_->bumped || (bumped && !goal_->contact_at_start);
   if (options_.abort_on_bumper && goal_->bumped) {
     bump_cmd_ = last_cmd_;
+    const double speed = std::hypot(last_cmd_.vx, last_cmd_.vy);
+    if (options_.contact_memory_s > 0.0 && speed > 1e-3) {
+      // The hull touched ahead of the centre along the motion (body frame to map frame).
+      const double k = options_.costmap.inscribed_radius_m / speed;
+      const double c = std::cos(robot.yaw), s = std::sin(robot.yaw);
+      contacts_.push_back({{robot.x + k * (c * last_cmd_.vx - s * last_cmd_.vy),
+                            robot.y + k * (s * last_cmd_.vx + c * last_cmd_.vy)},
+                           now_s});
+      UpdateObstacles();
+    }
     return Abort("collision");
   }
   if (options_.goal_timeout_s > 0.0 && now_s - goal_->start_s > options_.goal_timeout_s) {

@@ -242,6 +242,71 @@ TEST(Navigator, AfterACollisionTheNextGoalFirstBacksOff) {
   EXPECT_GT(on.cmd.vy, 0.0);
 }
 
+TEST(Navigator, ACollisionMarksWhereTheHullTouchedForAWhile) {
+  NavigatorOptions o = Options();
+  o.contact_memory_s = 5.0;
+  Navigator nav(o);
+  nav.SetMap(Room(false));
+  const Pose2 robot{0.5, 1.0, 0.3};
+  nav.SetGoal({3.3, 1.0, 0.0}, 0.0);
+  Twist2 hit;
+  double t = 0.0;
+  for (; t < 0.45; t += 0.1) hit = nav.Cycle(t, robot, {}, false).cmd;
+  const double speed = std::hypot(hit.vx, hit.vy);
+  ASSERT_GT(speed, 1e-3);
+  // The inscribed radius ahead along the command, rotated by the heading into the map frame.
+  const double k = o.costmap.inscribed_radius_m / speed;
+  const double c = std::cos(robot.yaw), s = std::sin(robot.yaw);
+  const Eigen::Vector2d mark(0.5 + k * (c * hit.vx - s * hit.vy),
+                             1.0 + k * (s * hit.vx + c * hit.vy));
+  auto marked = [&] {
+    int cx, cy;
+    nav.costmap().WorldToCell(mark.x(), mark.y(), &cx, &cy);
+    return nav.costmap().cost(cx, cy) == Costmap::kLethal;
+  };
+  EXPECT_FALSE(marked());
+  ASSERT_EQ(nav.Cycle(t, robot, {}, true).message, "collision");
+  EXPECT_TRUE(marked());
+  // The next plan there (after the 1 s back-off) keeps the robot's centre off the mark by the
+  // inscribed radius.
+  nav.SetGoal({3.3, 1.0, 0.0}, t);
+  for (int i = 0; i <= 12; ++i) {
+    ASSERT_EQ(nav.Cycle(t + 0.1 * i, robot, {}, false).state, GoalState::kActive);
+  }
+  ASSERT_FALSE(nav.global_path().empty());
+  for (const Eigen::Vector2d& p : nav.global_path()) {
+    EXPECT_GE((p - mark).norm(), o.costmap.inscribed_radius_m) << p.transpose();
+  }
+  EXPECT_TRUE(marked());
+  EXPECT_EQ(nav.Cycle(t + 5.05, robot, {}, false).state, GoalState::kActive);
+  EXPECT_FALSE(marked());  // expired
+  // A reset forgets a mark at once (this one lies along the latest command); contact_memory_s
+  // 0 makes none.
+  auto lethal = [&] {
+    int n = 0;
+    for (int y = 0; y < nav.costmap().height(); ++y) {
+      for (int x = 0; x < nav.costmap().width(); ++x) {
+        n += nav.costmap().cost(x, y) == Costmap::kLethal;
+      }
+    }
+    return n;
+  };
+  const int walls = lethal();
+  ASSERT_EQ(nav.Cycle(t + 5.1, robot, {}, true).message, "collision");
+  EXPECT_GT(lethal(), walls);
+  nav.ForgetContacts();
+  EXPECT_EQ(lethal(), walls);
+  o.contact_memory_s = 0.0;
+  Navigator off(o);
+  off.SetMap(Room(false));
+  off.SetGoal({3.3, 1.0, 0.0}, 0.0);
+  for (t = 0.0; t < 0.45; t += 0.1) off.Cycle(t, robot, {}, false);
+  ASSERT_EQ(off.Cycle(t, robot, {}, true).message, "collision");
+  int cx, cy;
+  off.costmap().WorldToCell(mark.x(), mark.y(), &cx, &cy);
+  EXPECT_NE(off.costmap().cost(cx, cy), Costmap::kLethal);
+}
+
 TEST(Navigator, EscapeCommandPointsAwayFromTheNearestObstacle) {
   Costmap c(Options().costmap);
   c.SetMap(Room(false));  // the bottom wall's cells at y = 0 .. 0.1 m

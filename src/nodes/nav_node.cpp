@@ -127,6 +127,7 @@ nav::NavigatorOptions ReadNavigatorOptions(ParamReader& r, const sim::FootprintO
   EXPLORE_READ(r, "", o, obstacle_range_m);
   EXPLORE_READ(r, "", o, goal_beyond_map_m);
   EXPLORE_READ(r, "", o, explored_goal_radius_m);
+  EXPLORE_READ(r, "", o, contact_memory_s);
   nav::Validate(o);
   return o;
 }
@@ -286,6 +287,7 @@ class NavNode {
   void OnSimReset(const std_msgs::Header::ConstPtr& msg) {
     std::lock_guard<std::mutex> lock(mutex_);
     Release();
+    navigator_->ForgetContacts();  // marks of the last episode, in the last SLAM session's frame
     result_s_ = msg->stamp.toSec();
     // The new session's first map can come before this message (another connection).
     session_map_pending_ = latest_session_s_ <= *result_s_;

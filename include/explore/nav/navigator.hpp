@@ -46,6 +46,11 @@ struct NavigatorOptions {
   /// and the map may not show what it touches, m [0, inf); 0 = no back-off
   double bump_backoff_m = 0.1;
   bool abort_on_bumper = true;           ///< abort "collision" on bumper contact
+  /// A collision marks the spot the hull touched (the robot's centre plus the inscribed radius
+  /// along the command that drove into it) as an obstacle for this long, so later plans go
+  /// around what the map lacks (a wall end the SLAM drew short) instead of into it again, as
+  /// costmap_2d's bumper layers do. s [0, inf); 0 = never
+  double contact_memory_s = 60.0;
   bool use_scan_obstacles = true;        ///< the live scan's endpoints are obstacles too
   /// Scan endpoints farther than this from the laser are not marked (costmap_2d's
   /// obstacle_range): the map holds the far walls, and the local planner looks horizon_m ahead.
@@ -115,6 +120,8 @@ class Navigator {
   void SetScan(const Pose2& laser_in_map, const std::vector<float>& ranges_m,
                double angle_min_rad, double angle_increment_rad, double range_min_m,
                double range_max_m);
+  /// Forgets the collisions' marks (contact_memory_s): a new episode or map frame.
+  void ForgetContacts();
   /// Starts a goal (map frame) at time now_s; replaces any active goal.
   void SetGoal(const Pose2& goal, double now_s);
   void Cancel() { goal_.reset(); }
@@ -154,6 +161,8 @@ class Navigator {
   };
 
   CycleResult Abort(const std::string& reason);
+  /// The costmap's scan layer: the latest scan's endpoints and the live contact marks.
+  void UpdateObstacles();
   bool Replan(const Pose2& robot, double now_s, CycleResult* result);
   double RemainingPathLength(const Pose2& robot) const;
 
@@ -166,6 +175,12 @@ class Navigator {
   Twist2 last_cmd_;                 // the latest command sent
   std::optional<Twist2> bump_cmd_;  // the command that drove into the last collision
   grid::GridMap map_;  // the latest map, so the costmap can grow to a goal beyond it
+  std::vector<Eigen::Vector2d> scan_points_;  // the latest scan's obstacle endpoints, map frame
+  struct Contact {
+    Eigen::Vector2d point;  // map frame, m
+    double time_s;
+  };
+  std::vector<Contact> contacts_;
   std::vector<Eigen::Vector2d> no_path_;
 };
 

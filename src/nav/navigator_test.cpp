@@ -25,6 +25,13 @@ grid::GridMap Room(bool enclosed_goal) {
   return m;
 }
 
+// Sets the cells [x0, x1) x [y0, y1) of m to value.
+void Fill(grid::GridMap* m, int x0, int x1, int y0, int y1, int8_t value) {
+  for (int y = y0; y < y1; ++y) {
+    for (int x = x0; x < x1; ++x) m->cells[static_cast<size_t>(y) * m->width + x] = value;
+  }
+}
+
 NavigatorOptions Options() {
   NavigatorOptions o;
   sim::FootprintOptions fp;
@@ -83,11 +90,7 @@ TEST(Navigator, ReachesAGoalAndGoesIdle) {
 TEST(Navigator, AGoalAMapShowsExploredSucceedsEarly) {
   // Unknown from x = 3.5 m on: frontier cells at x = 3.45-3.5 m, 3 cells from the goal's cell.
   grid::GridMap partial = Room(false);
-  for (int y = 2; y < partial.height - 2; ++y) {
-    for (int x = 70; x < partial.width - 2; ++x) {
-      partial.cells[static_cast<size_t>(y) * partial.width + x] = grid::GridMap::kUnknown;
-    }
-  }
+  Fill(&partial, 70, partial.width - 2, 2, partial.height - 2, grid::GridMap::kUnknown);
   NavigatorOptions o = Options();
   o.explored_goal_radius_m = 0.4;
   Navigator nav(o);
@@ -186,9 +189,7 @@ TEST(Navigator, ALongerPlanAfterAMapChangeIsNotALackOfProgress) {
   const CycleResult first = Drive(nav, &robot, &t, 10);  // 1 s towards the goal
   ASSERT_EQ(first.state, GoalState::kActive) << first.message;
   grid::GridMap walled = Room(false);
-  for (int y = 0; y < 30; ++y) {  // x = 2.0 .. 2.1 m, from the bottom wall up to y = 1.5 m
-    for (int x = 40; x < 42; ++x) walled.cells[static_cast<size_t>(y) * walled.width + x] = 100;
-  }
+  Fill(&walled, 40, 42, 0, 30, 100);  // x = 2.0 .. 2.1 m, from the bottom wall up to y = 1.5 m
   nav.SetMap(walled);
   const CycleResult r = Drive(nav, &robot, &t);
   EXPECT_EQ(r.state, GoalState::kSucceeded) << r.message;

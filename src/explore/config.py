@@ -134,12 +134,13 @@ def load_env_options(
     o.sim = load_simulator_options(sim_yaml, robot_yaml)
     o.slam = load_slam_options(slam_yaml)
     o.nav = load_navigator_options(nav_yaml)
-    for dotted, value in nav_settings:
-        *parents, leaf = dotted.split(".")
-        doc: dict[str, Any] = {leaf: value}
-        for key in reversed(parents):
-            doc = {key: doc}
-        assign_fields(o.nav, doc, f"--nav_set {dotted}")
+    if nav_settings:
+        from explore.decision.config import set_dotted  # torch only for the tools that use it
+
+        for dotted, value in nav_settings:
+            doc: dict[str, Any] = {}
+            set_dotted(doc, {dotted: value})
+            assign_fields(o.nav, doc, f"--nav_set {dotted}")
     slam_doc = read_yaml(slam_yaml)
     o.map_update_interval_s = float(slam_doc.get("map_update_interval_s", o.map_update_interval_s))
     o.map_resolution_m = float(slam_doc.get("map_resolution_m", o.map_resolution_m))

@@ -234,10 +234,8 @@ CycleResult Navigator::Cycle(double now_s, const Pose2& robot, const Twist2& vel
     if (options_.contact_memory_s > 0.0 && speed > 1e-3) {
       // The hull touched ahead of the centre along the motion (body frame to map frame).
       const double k = options_.costmap.inscribed_radius_m / speed;
-      const double c = std::cos(robot.yaw), s = std::sin(robot.yaw);
-      contacts_.push_back({{robot.x + k * (c * last_cmd_.vx - s * last_cmd_.vy),
-                            robot.y + k * (s * last_cmd_.vx + c * last_cmd_.vy)},
-                           now_s});
+      const Pose2 touched = Compose(robot, Pose2{k * last_cmd_.vx, k * last_cmd_.vy, 0.0});
+      contacts_.push_back({{touched.x, touched.y}, now_s});
       UpdateObstacles();
     }
     return Abort("collision");

@@ -212,7 +212,7 @@ def load_agent_config(path: Path | str = AGENT_YAML, **overrides: Any) -> AgentC
         doc = yaml.safe_load(path.read_text()) or {}
     except (OSError, yaml.YAMLError) as e:
         raise ValueError(f"{path}: {e}") from e
-    _set_dotted(doc, overrides)
+    set_dotted(doc, overrides)
     return AgentConfig.from_dict(doc, str(path))
 
 
@@ -243,11 +243,12 @@ def add_settings_argument(parser: Any, example: str) -> None:
 def with_overrides(cfg: AgentConfig, overrides: dict[str, Any]) -> AgentConfig:
     """cfg with dotted-key overrides applied, as load_agent_config applies them to its file."""
     doc = cfg.to_dict()
-    _set_dotted(doc, overrides)
+    set_dotted(doc, overrides)
     return AgentConfig.from_dict(doc, "overrides")
 
 
-def _set_dotted(doc: dict[str, Any], overrides: dict[str, Any]) -> None:
+def set_dotted(doc: dict[str, Any], overrides: dict[str, Any]) -> None:
+    """Sets each dotted key of overrides ('astar.cost_factor') in the nested mapping doc."""
     for dotted, value in overrides.items():
         node = doc
         *parents, leaf = dotted.split(".")

@@ -24,6 +24,7 @@ map and pose, as a robot would).
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -58,34 +59,52 @@ class Frontier:
 def find_frontiers(episode: Episode) -> list[Frontier]:
     """Frontier clusters of the episode's current map (8-connected components)."""
     m, pose = episode.obs.map, episode.obs.pose
-    thr = episode.cfg.grid.occupied_threshold
+
+    # Goals must be valid targets (clear of obstacles, eq. 3.10) like any other policy's.
+    def valid(points: np.ndarray) -> np.ndarray:
+        return (
+            episode.actions.classify_points(
+                points, m.grid, m.resolution_m, m.origin_xy_m, within_window=False
+            )
+            == VALID
+        )
+
     # The whole map: the state window bounds only the action grid, not a baseline's goals.
-    cells = frontier_cells(m.grid, thr, m.resolution_m, m.origin_xy_m)
+    return frontier_clusters(
+        m.grid, episode.cfg.grid.occupied_threshold, m.resolution_m, m.origin_xy_m, pose, valid
+    )
+
+
+def frontier_clusters(
+    grid: np.ndarray,
+    occupied_threshold: int,
+    resolution_m: float,
+    origin_xy_m,
+    robot_xy_m,
+    valid: Callable[[np.ndarray], np.ndarray],
+) -> list[Frontier]:
+    """Frontier clusters (8-connected) of an int8 grid; valid maps map-frame points [N, 2] to
+    bool, and a cluster with no valid cell is dropped."""
+    cells = frontier_cells(grid, occupied_threshold, resolution_m, origin_xy_m)
     labels, n = ndimage.label(cells, structure=np.ones((3, 3), bool))
     if n == 0:
         return []
     rows, cols = np.nonzero(labels)
     ids = labels[rows, cols]
-    xs = m.origin_xy_m[0] + (cols + 0.5) * m.resolution_m
-    ys = m.origin_xy_m[1] + (rows + 0.5) * m.resolution_m
-    # Goals must be valid targets (clear of obstacles, eq. 3.10) like any other policy's.
-    valid = (
-        episode.actions.classify_points(
-            np.stack([xs, ys], 1), m.grid, m.resolution_m, m.origin_xy_m, within_window=False
-        )
-        == VALID
-    )
+    xs = origin_xy_m[0] + (cols + 0.5) * resolution_m
+    ys = origin_xy_m[1] + (rows + 0.5) * resolution_m
+    ok_all = valid(np.stack([xs, ys], 1))
     out = []
     for k in range(1, n + 1):
         sel = ids == k
         fx, fy = xs[sel], ys[sel]
         cx, cy = float(fx.mean()), float(fy.mean())
-        ok = valid[sel]
+        ok = ok_all[sel]
         if not ok.any():
             continue
         i = int(np.argmin(np.where(ok, (fx - cx) ** 2 + (fy - cy) ** 2, np.inf)))
-        d = float(np.min(np.hypot(fx - pose[0], fy - pose[1])))
-        out.append(Frontier(sel.sum() * m.resolution_m, d, (float(fx[i]), float(fy[i])), (cx, cy)))
+        d = float(np.min(np.hypot(fx - robot_xy_m[0], fy - robot_xy_m[1])))
+        out.append(Frontier(sel.sum() * resolution_m, d, (float(fx[i]), float(fy[i])), (cx, cy)))
     return out
 
 
@@ -113,15 +132,21 @@ class FrontierPolicy:
     def cost(self, f: Frontier) -> float:
         return self.o.potential_scale * f.distance_m - self.o.gain_scale * f.size_m
 
-    def goal(self, episode: Episode) -> Goal | None:
-        frontiers = [
+    def ranked(self, frontiers: list[Frontier]) -> list[Frontier]:
+        """The frontiers it would drive to, best (lowest cost) first: long enough and not
+        blacklisted."""
+        keep = [
             f
-            for f in find_frontiers(episode)
+            for f in frontiers
             if f.size_m >= self.o.min_frontier_size_m and not self._blacklisted(f.goal_xy)
         ]
-        if not frontiers:
+        return sorted(keep, key=self.cost)
+
+    def goal(self, episode: Episode) -> Goal | None:
+        ranked = self.ranked(find_frontiers(episode))
+        if not ranked:
             return None
-        best = min(frontiers, key=self.cost)
+        best = ranked[0]
         return (*best.goal_xy, _yaw_towards(episode.obs.pose, best.goal_xy))
 
     def feedback(self, goal: Goal, info: dict) -> None:

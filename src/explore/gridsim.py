@@ -1,0 +1,270 @@
+"""A grid model of exploration: no physics, SLAM or local planner.
+
+The robot walks the global planner's path (nav's costmap and A*, unknown space traversable as in
+`config/nav.yaml`) on the map it knows, and senses by casting rays through the world's ground
+truth every `sense_every_m` of path. Cells are `resolution_m` (the world's cells pooled, free
+only where all are free). An episode ends as `evaluate`'s do: at `completion_ratio` of the
+reachable free area known, after `decision_limit` goals or `path_limit_m` of path.
+
+It runs a DungeonMap episode in a fraction of a second, thousands of times faster than the core
+backend, so it answers questions the full stack is too slow for, such as what a policy could
+gain by looking ahead: `lookahead_goal` simulates, for each of the baseline's best k frontiers,
+driving there and then following the baseline to the end, with the ground truth (knowledge no
+robot has), and picks the shortest. Against the baseline that bounds what a policy choosing
+among the same frontiers could save. Paths here are shorter than the full stack's (no TEB
+curves, no back-offs, no SLAM noise), so compare policies with each other, not with `evaluate`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from scipy import ndimage
+
+from explore import _core
+from explore.policies import Frontier, FrontierPolicy, frontier_clusters
+
+FREE, OCCUPIED, UNKNOWN = 0, 100, -1  # GridMap values
+
+
+@dataclass
+class GridSimOptions:
+    resolution_m: float = 0.2  # model cell: a whole multiple of the world's cell [m]
+    lidar_range_m: float = 10.0  # config/sim.yaml's lidar [m]
+    num_beams: int = 360  # rays per scan, over 360 degrees
+    sense_every_m: float = 0.4  # path between scans [m]
+    completion_ratio: float = 0.95  # known / reachable free area that ends an episode
+    explored_goal_radius_m: float = 0.0  # nav.yaml's rule (0: every goal driven to its end) [m]
+    goal_clearance_m: float = 0.15  # goals this far from known obstacles, as the agent's [m]
+    decision_limit: int = 128  # goals per episode
+    path_limit_m: float = 1000.0  # path per episode [m]
+    max_replans: int = 20  # per goal, when the path ahead turns out blocked
+
+
+class GridExploration:
+    """One episode's state: the truth, the known grid, the robot's cell and the path so far."""
+
+    def __init__(
+        self,
+        world: str | Path,
+        options: GridSimOptions | None = None,
+        start_xy_m: tuple[float, float] | None = None,
+    ) -> None:
+        """world: a world YAML; start_xy_m: default the world's first start pose."""
+        self.o = options or GridSimOptions()
+        w = _core.load_world(str(world))
+        m = w.map
+        f = self.o.resolution_m / m.resolution_m
+        if abs(f - round(f)) > 1e-6 or round(f) < 1:
+            raise ValueError(
+                f"gridsim: resolution_m {self.o.resolution_m} is not a whole multiple of the"
+                f" world's {m.resolution_m} m cells"
+            )
+        f = round(f)
+        cells = np.asarray(m.cells)
+        h, w_ = cells.shape[0] // f, cells.shape[1] // f
+        self.free = (cells[: h * f, : w_ * f] == FREE).reshape(h, f, w_, f).all(axis=(1, 3))
+        self.origin_xy_m = (m.origin_x_m, m.origin_y_m)
+        if start_xy_m is None:
+            if not w.start_poses:
+                raise ValueError(f"gridsim: {world} has no start pose; pass start_xy_m")
+            start_xy_m = (w.start_poses[0].x, w.start_poses[0].y)
+        self.cell = self.to_cell(start_xy_m)
+        # 4-connected: the planner's diagonal steps need both side cells free (no corner
+        # cutting), so a region joined only by a diagonal cannot be reached.
+        labels, _ = ndimage.label(self.free)
+        if not self.free[self.cell]:
+            raise ValueError(f"gridsim: start {start_xy_m} is not in free space at this resolution")
+        self.reachable = labels == labels[self.cell]
+        self.n_reachable = int(self.reachable.sum())
+        self.known = np.full(self.free.shape, UNKNOWN, np.int8)
+        self.path_m = 0.0
+        self.decisions = 0
+        angles = np.linspace(0.0, 2.0 * np.pi, self.o.num_beams, endpoint=False)
+        steps = np.arange(0.0, self.o.lidar_range_m / self.o.resolution_m, 0.5)  # half a cell
+        self._ray_dy = np.sin(angles)[:, None] * steps[None, :]
+        self._ray_dx = np.cos(angles)[:, None] * steps[None, :]
+        self._planner = _core.AStarPlanner(_core.AStarOptions())
+        # nav's costmap, but no lethal ring around obstacles: the hull's radius (0.11 m) is
+        # less than a model cell, and pooling already thickens walls by up to a cell.
+        self._costmap_options = _core.CostmapOptions()
+        self._costmap_options.inscribed_radius_m = 0.0
+        self.sense()
+
+    def copy(self) -> GridExploration:
+        """An independent copy (the truth and ray tables shared, read only)."""
+        c = GridExploration.__new__(GridExploration)
+        c.__dict__.update(self.__dict__)
+        c.known = self.known.copy()
+        return c
+
+    def to_cell(self, xy_m) -> tuple[int, int]:
+        """(row, col) of a map-frame point."""
+        r = self.o.resolution_m
+        return (
+            int(math.floor((xy_m[1] - self.origin_xy_m[1]) / r)),
+            int(math.floor((xy_m[0] - self.origin_xy_m[0]) / r)),
+        )
+
+    def to_xy(self, cell) -> tuple[float, float]:
+        r = self.o.resolution_m
+        return (
+            self.origin_xy_m[0] + (cell[1] + 0.5) * r,
+            self.origin_xy_m[1] + (cell[0] + 0.5) * r,
+        )
+
+    def sense(self) -> None:
+        """One 360-degree scan from the robot's cell: cells up to the first obstacle on each ray
+        become free, the obstacle occupied; the edge of the world stops a ray."""
+        h, w = self.free.shape
+        ys = np.floor(self.cell[0] + 0.5 + self._ray_dy).astype(np.int64)
+        xs = np.floor(self.cell[1] + 0.5 + self._ray_dx).astype(np.int64)
+        inside = (ys >= 0) & (ys < h) & (xs >= 0) & (xs < w)
+        ys, xs = np.clip(ys, 0, h - 1), np.clip(xs, 0, w - 1)
+        blocked = ~self.free[ys, xs] | ~inside
+        first = np.where(blocked.any(1), blocked.argmax(1), blocked.shape[1])
+        k = np.arange(blocked.shape[1])[None, :]
+        seen = k < first[:, None]
+        self.known[ys[seen], xs[seen]] = FREE
+        hit = (k == first[:, None]) & inside
+        self.known[ys[hit], xs[hit]] = OCCUPIED
+
+    def rho(self) -> float:
+        """Known free / reachable free."""
+        return float(np.count_nonzero((self.known == FREE) & self.reachable)) / self.n_reachable
+
+    def finished(self) -> bool:
+        return (
+            self.rho() >= self.o.completion_ratio
+            or self.decisions >= self.o.decision_limit
+            or self.path_m >= self.o.path_limit_m
+        )
+
+    def frontiers(self) -> list[Frontier]:
+        """The known grid's frontier clusters, goals clear of known obstacles."""
+        clear = ndimage.distance_transform_edt(self.known != OCCUPIED) * self.o.resolution_m
+
+        def valid(points: np.ndarray) -> np.ndarray:
+            r = self.o.resolution_m
+            cols = np.floor((points[:, 0] - self.origin_xy_m[0]) / r).astype(np.int64)
+            rows = np.floor((points[:, 1] - self.origin_xy_m[1]) / r).astype(np.int64)
+            return (self.known[rows, cols] == FREE) & (clear[rows, cols] >= self.o.goal_clearance_m)
+
+        robot = self.to_xy(self.cell)
+        return frontier_clusters(
+            self.known, 50, self.o.resolution_m, self.origin_xy_m, robot, valid
+        )
+
+    def _target_explored(self, goal: tuple[int, int]) -> bool:
+        """nav's explored_goal_radius_m rule: the goal cell known, no frontier cell near it."""
+        if self.known[goal] == UNKNOWN:
+            return False
+        n = int(math.ceil(self.o.explored_goal_radius_m / self.o.resolution_m))
+        r0, c0 = max(0, goal[0] - n - 1), max(0, goal[1] - n - 1)
+        patch = self.known[r0 : goal[0] + n + 2, c0 : goal[1] + n + 2]
+        unknown = np.pad(patch == UNKNOWN, 1)
+        near = unknown[:-2, 1:-1] | unknown[2:, 1:-1] | unknown[1:-1, :-2] | unknown[1:-1, 2:]
+        rows, cols = np.nonzero((patch == FREE) & near)
+        rows, cols = rows + r0, cols + c0
+        return not np.any((rows - goal[0]) ** 2 + (cols - goal[1]) ** 2 <= n * n)
+
+    def navigate(self, goal_xy_m) -> bool:
+        """Drives to a goal along planned paths, sensing on the way; replans when the path ahead
+        turns out blocked. Returns whether the robot moved. Counts as one decision."""
+        self.decisions += 1
+        goal = self.to_cell(goal_xy_m)
+        before = self.path_m
+        rule = self.o.explored_goal_radius_m > 0.0
+        since_scan = 0.0
+        for _ in range(self.o.max_replans):
+            costmap = _core.Costmap(self._costmap_options)
+            costmap.set_map(_core.GridMap(self.known, self.o.resolution_m, *self.origin_xy_m))
+            plan = self._planner.plan_cells(
+                costmap,
+                np.array([self.cell[1], self.cell[0]], np.int32),
+                np.array([goal[1], goal[0]], np.int32),
+            )
+            if plan.status != _core.PlanStatus.SUCCESS:
+                break
+            path = [(int(c[1]), int(c[0])) for c in plan.cells]
+            replan = False
+            for k in range(1, len(path)):
+                step = self.o.resolution_m * (
+                    math.sqrt(2.0)
+                    if path[k][0] != path[k - 1][0] and path[k][1] != path[k - 1][1]
+                    else 1.0
+                )
+                self.cell = path[k]
+                self.path_m += step
+                since_scan += step
+                if since_scan < self.o.sense_every_m and k < len(path) - 1:
+                    continue
+                since_scan = 0.0
+                self.sense()
+                if self.rho() >= self.o.completion_ratio or (rule and self._target_explored(goal)):
+                    return self.path_m > before
+                if any(self.known[c] == OCCUPIED for c in path[k + 1 : k + 16]):
+                    replan = True
+                    break
+            if not replan:
+                break
+        return self.path_m > before
+
+
+def greedy_goal(sim: GridExploration, policy: FrontierPolicy) -> Frontier | None:
+    """The frontier baseline's choice."""
+    ranked = policy.ranked(sim.frontiers())
+    return ranked[0] if ranked else None
+
+
+def step(sim: GridExploration, policy: FrontierPolicy, frontier: Frontier) -> None:
+    """Drives to a frontier; a goal that moves nothing or reveals nothing is blacklisted, as the
+    baseline's feedback does."""
+    known = np.count_nonzero(sim.known != UNKNOWN)
+    moved = sim.navigate(frontier.goal_xy)
+    if not moved or np.count_nonzero(sim.known != UNKNOWN) == known:
+        policy.blacklist.append(frontier.goal_xy)
+
+
+def run_greedy(sim: GridExploration, policy: FrontierPolicy) -> GridExploration:
+    """Follows the baseline until the episode ends or no frontier is left."""
+    while not sim.finished():
+        f = greedy_goal(sim, policy)
+        if f is None:
+            break
+        step(sim, policy, f)
+    return sim
+
+
+def continuation_m(sim: GridExploration, policy: FrontierPolicy, frontier: Frontier) -> float:
+    """Path from now to the end of the episode when driving to frontier and then following the
+    baseline, on a copy; inf when that episode does not complete."""
+    trial, trial_policy = sim.copy(), FrontierPolicy(policy.o)
+    trial_policy.blacklist = list(policy.blacklist)
+    step(trial, trial_policy, frontier)
+    run_greedy(trial, trial_policy)
+    return trial.path_m - sim.path_m if trial.rho() >= trial.o.completion_ratio else math.inf
+
+
+def lookahead_goal(sim: GridExploration, policy: FrontierPolicy, k: int) -> Frontier | None:
+    """Among the baseline's best k frontiers, the one whose continuation is shortest (ties: the
+    baseline's order). The baseline's own choice is a candidate and the baseline is
+    deterministic, so an episode of these choices is never longer than the baseline's
+    (rollout improvement, Bertsekas 1997)."""
+    ranked = policy.ranked(sim.frontiers())[:k]
+    if not ranked:
+        return None
+    costs = [continuation_m(sim, policy, f) for f in ranked]
+    return ranked[int(np.argmin(costs))]
+
+
+def run_lookahead(sim: GridExploration, policy: FrontierPolicy, k: int) -> GridExploration:
+    while not sim.finished():
+        f = lookahead_goal(sim, policy, k)
+        if f is None:
+            break
+        step(sim, policy, f)
+    return sim

@@ -95,3 +95,40 @@ def test_tool_writes_totals(tmp_path):
     d = json.loads(out.read_text())
     assert d["totals_m"]["lookahead"] <= d["totals_m"]["baseline"] + 1e-9
     assert d["per_world"]["gen_0"]["baseline"]["completed"]
+
+
+def test_backend_runs_an_episode_of_any_policy(tmp_path):
+    from explore.decision import AgentConfig
+    from explore.exploration import Episode
+    from explore.gridsim import GridBackend
+    from explore.tools.evaluate import run_episode
+
+    world = generated(tmp_path, 0)
+    episode = Episode(AgentConfig(), GridBackend(world, GridSimOptions()))
+    out = run_episode(episode, FrontierPolicy(), step_limit=64, path_limit_m=1000.0)
+    assert out["ended"] == "completed" and out["success"]
+    assert out["path_length_m"] > 0.0 and out["decisions"] >= 1
+
+
+def test_backend_random_starts_are_seeded(tmp_path):
+    from explore.gridsim import GridBackend
+
+    world = generated(tmp_path, 0)
+    a = [GridBackend(world, start_mode="random", seed=3).reset().pose for _ in range(2)]
+    b = GridBackend(world, start_mode="random", seed=4).reset().pose
+    assert a[0] == a[1] and a[0] != b
+    with pytest.raises(ValueError, match="start_mode"):
+        GridBackend(world, start_mode="list")
+
+
+def test_evaluate_takes_the_grid_backend(tmp_path):
+    from explore.tools import evaluate
+
+    world = generated(tmp_path, 1)
+    out = tmp_path / "eval.json"
+    argv = ["--backend", "grid", "--worlds", str(world), "--policy", "frontier", "--episodes", "1"]
+    argv += ["--start_mode", "", "--nav_set", "explored_goal_radius_m=0.4"]
+    assert evaluate.main([*argv, "--json", str(out), "--quiet"]) == 0
+    import json
+
+    assert json.loads(out.read_text())["overall"]["episodes"] == 1

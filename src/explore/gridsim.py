@@ -25,6 +25,7 @@ import numpy as np
 from scipy import ndimage
 
 from explore import _core
+from explore.exploration import MapView, NavResult, Observation
 from explore.policies import Frontier, FrontierPolicy, frontier_clusters
 
 FREE, OCCUPIED, UNKNOWN = 0, 100, -1  # GridMap values
@@ -44,6 +45,20 @@ class GridSimOptions:
     max_replans: int = 20  # per goal, when the path ahead turns out blocked
 
 
+def pooled_free(world_map: _core.GridMap, resolution_m: float) -> np.ndarray:
+    """bool [H, W] at resolution_m: free where every world cell inside is free."""
+    f = resolution_m / world_map.resolution_m
+    if abs(f - round(f)) > 1e-6 or round(f) < 1:
+        raise ValueError(
+            f"gridsim: resolution_m {resolution_m} is not a whole multiple of the"
+            f" world's {world_map.resolution_m} m cells"
+        )
+    f = round(f)
+    cells = np.asarray(world_map.cells)
+    h, w = cells.shape[0] // f, cells.shape[1] // f
+    return (cells[: h * f, : w * f] == FREE).reshape(h, f, w, f).all(axis=(1, 3))
+
+
 class GridExploration:
     """One episode's state: the truth, the known grid, the robot's cell and the path so far."""
 
@@ -57,16 +72,7 @@ class GridExploration:
         self.o = options or GridSimOptions()
         w = _core.load_world(str(world))
         m = w.map
-        f = self.o.resolution_m / m.resolution_m
-        if abs(f - round(f)) > 1e-6 or round(f) < 1:
-            raise ValueError(
-                f"gridsim: resolution_m {self.o.resolution_m} is not a whole multiple of the"
-                f" world's {m.resolution_m} m cells"
-            )
-        f = round(f)
-        cells = np.asarray(m.cells)
-        h, w_ = cells.shape[0] // f, cells.shape[1] // f
-        self.free = (cells[: h * f, : w_ * f] == FREE).reshape(h, f, w_, f).all(axis=(1, 3))
+        self.free = pooled_free(m, self.o.resolution_m)
         self.origin_xy_m = (m.origin_x_m, m.origin_y_m)
         if start_xy_m is None:
             if not w.start_poses:
@@ -82,6 +88,9 @@ class GridExploration:
         self.n_reachable = int(self.reachable.sum())
         self.known = np.full(self.free.shape, UNKNOWN, np.int8)
         self.path_m = 0.0
+        self.rotation_rad = 0.0  # heading changes along the paths driven [rad]
+        self.heading_rad = 0.0
+        self.trajectory: list[tuple[float, float]] = []  # scan positions of the last goal [m]
         self.decisions = 0
         angles = np.linspace(0.0, 2.0 * np.pi, self.o.num_beams, endpoint=False)
         steps = np.arange(0.0, self.o.lidar_range_m / self.o.resolution_m, 0.5)  # half a cell
@@ -99,6 +108,7 @@ class GridExploration:
         c = GridExploration.__new__(GridExploration)
         c.__dict__.update(self.__dict__)
         c.known = self.known.copy()
+        c.trajectory = list(self.trajectory)
         return c
 
     def to_cell(self, xy_m) -> tuple[int, int]:
@@ -175,6 +185,7 @@ class GridExploration:
         """Drives to a goal along planned paths, sensing on the way; replans when the path ahead
         turns out blocked. Returns whether the robot moved. Counts as one decision."""
         self.decisions += 1
+        self.trajectory = []
         goal = self.to_cell(goal_xy_m)
         before = self.path_m
         rule = self.o.explored_goal_radius_m > 0.0
@@ -197,6 +208,9 @@ class GridExploration:
                     if path[k][0] != path[k - 1][0] and path[k][1] != path[k - 1][1]
                     else 1.0
                 )
+                heading = math.atan2(path[k][0] - path[k - 1][0], path[k][1] - path[k - 1][1])
+                self.rotation_rad += abs(math.remainder(heading - self.heading_rad, 2.0 * math.pi))
+                self.heading_rad = heading
                 self.cell = path[k]
                 self.path_m += step
                 since_scan += step
@@ -204,6 +218,7 @@ class GridExploration:
                     continue
                 since_scan = 0.0
                 self.sense()
+                self.trajectory.append(self.to_xy(self.cell))
                 if self.rho() >= self.o.completion_ratio or (rule and self._target_explored(goal)):
                     return self.path_m > before
                 if any(self.known[c] == OCCUPIED for c in path[k + 1 : k + 16]):
@@ -268,3 +283,85 @@ def run_lookahead(sim: GridExploration, policy: FrontierPolicy, k: int) -> GridE
             break
         step(sim, policy, f)
     return sim
+
+
+NOMINAL_SPEED_MPS = 0.5  # the model's clock: path / this speed [m/s]
+
+
+class GridBackend:
+    """explore.exploration.Backend over the grid model, so `Episode` and every policy run on it
+    unchanged (`evaluate --backend grid`). Map and poses are in the world's frame; the map is
+    the model's known grid. start_mode: '' the world's first start pose, 'random' a free cell
+    at least 0.5 m from walls in the largest free region (seeded, a new one per reset)."""
+
+    def __init__(
+        self,
+        world: str | Path,
+        options: GridSimOptions | None = None,
+        start_mode: str = "",
+        seed: int = 0,
+    ) -> None:
+        if start_mode not in ("", "random"):
+            raise ValueError(f"gridsim: start_mode must be '' or 'random', not '{start_mode}'")
+        from explore import config
+
+        self.path = config.resolve_world(world)
+        self.world_name = self.path.stem
+        self.options = options or GridSimOptions()
+        self.start_mode = start_mode
+        self.rng = np.random.default_rng(seed)
+        self._world = _core.load_world(str(self.path))
+        self.sim: GridExploration | None = None
+
+    def _random_start(self) -> tuple[float, float]:
+        m, r = self._world.map, self.options.resolution_m
+        free = pooled_free(m, r)
+        labels, _ = ndimage.label(free)
+        largest = labels == np.argmax(np.bincount(labels.ravel())[1:]) + 1
+        rows, cols = np.nonzero(largest & (ndimage.distance_transform_edt(free) * r >= 0.5))
+        if len(rows) == 0:
+            raise ValueError(f"gridsim: {self.path} has no cell 0.5 m clear of walls")
+        k = int(self.rng.integers(len(rows)))
+        return (m.origin_x_m + (cols[k] + 0.5) * r, m.origin_y_m + (rows[k] + 0.5) * r)
+
+    def _observe(self) -> Observation:
+        sim = self.sim
+        xy = sim.to_xy(sim.cell)
+        return Observation(
+            MapView(sim.known.copy(), sim.o.resolution_m, sim.origin_xy_m),
+            (xy[0], xy[1], sim.heading_rad),
+            sim.path_m / NOMINAL_SPEED_MPS,
+        )
+
+    def reset(self) -> Observation:
+        start = self._random_start() if self.start_mode == "random" else None
+        self.sim = GridExploration(self.path, self.options, start_xy_m=start)
+        if start is None and self._world.start_poses:
+            self.sim.heading_rad = self._world.start_poses[0].yaw
+        return self._observe()
+
+    def navigate(self, goal: tuple[float, float, float]) -> tuple[NavResult, Observation]:
+        sim = self.sim
+        if sim is None:
+            raise RuntimeError("gridsim: navigate before reset")
+        length0, rotation0 = sim.path_m, sim.rotation_rad
+        moved = sim.navigate(goal[:2])
+        length = sim.path_m - length0
+        nav = NavResult(
+            "succeeded" if moved else "failed",
+            "" if moved else "no path",
+            length,
+            sim.rotation_rad - rotation0,
+            length / NOMINAL_SPEED_MPS,
+            list(sim.trajectory),
+        )
+        return nav, self._observe()
+
+    def truth_free_area_m2(self) -> float | None:
+        return self.sim.n_reachable * self.options.resolution_m**2 if self.sim else None
+
+    def completion_ratio(self) -> float | None:
+        return self._world.completion_ratio
+
+    def step_limit(self) -> int | None:
+        return self._world.step_limit or None

@@ -178,16 +178,30 @@ def summarize(episodes: list[dict[str, Any]]) -> dict[str, Any]:
     }
 
 
-def core_backends(world: str, n: int, seed: int, start_mode: str = "random", options=None):
+def core_backends(
+    world: str, n: int, seed: int, start_mode: str = "random", options=None, kind: str = "core"
+):
+    """n in-process backends of one world: the core (options: ExploreEnvOptions) or the grid
+    model (explore.gridsim, with the navigator's explored_goal_radius_m of options)."""
     from explore.env import CoreBackend
 
     for i in range(n):
-        yield CoreBackend(world, start_mode=start_mode, seed=seed * 1000 + i, options=options)
+        if kind == "grid":
+            from explore.gridsim import GridBackend, GridSimOptions
+
+            radius = options.nav.explored_goal_radius_m if options is not None else 0.0
+            grid = GridSimOptions(explored_goal_radius_m=radius)
+            yield GridBackend(world, grid, start_mode=start_mode, seed=seed * 1000 + i)
+        else:
+            yield CoreBackend(world, start_mode=start_mode, seed=seed * 1000 + i, options=options)
 
 
 def evaluate_core(args, world: str, cfg, policy, progress, options=None) -> list[dict[str, Any]]:
     out = []
-    for backend in core_backends(world, args.episodes, args.seed, args.start_mode, options):
+    backends = core_backends(
+        world, args.episodes, args.seed, args.start_mode, options, kind=args.backend
+    )
+    for backend in backends:
         episode = Episode(cfg, backend)
         out.append(run_episode(episode, policy, args.step_limit, args.path_limit_m))
         if args.plots and len(out) == 1:
@@ -441,7 +455,13 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--episodes", type=int, default=20)
     p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--backend", choices=("core", "ros"), default="core")
+    p.add_argument(
+        "--backend",
+        choices=("core", "ros", "grid"),
+        default="core",
+        help="core: the in-process stack; ros: the ROS graph; grid: explore.gridsim's grid model "
+        "(no physics or SLAM; for quick comparisons, not for published tables)",
+    )
     p.add_argument("--agent_config", type=Path, default=config.CONFIG_DIR / "agent.yaml")
     add_settings_argument(
         p,
@@ -496,15 +516,16 @@ def main(argv: list[str] | None = None) -> int:
         print(f"evaluate: {e}", file=sys.stderr)
         return 2
     # The simulator, SLAM and navigation options, read once for every episode of the run.
-    if args.nav_set and args.backend != "core":
-        print("evaluate: --nav_set is for --backend core", file=sys.stderr)
+    if args.nav_set and args.backend == "ros":
+        print("evaluate: --nav_set is for --backend core or grid", file=sys.stderr)
         return 2
-    options = config.load_env_options(nav_settings=args.nav_set) if args.backend == "core" else None
+    in_process = args.backend in ("core", "grid")
+    options = config.load_env_options(nav_settings=args.nav_set) if in_process else None
     raw: dict[str, list] = {}
     with tqdm(total=len(worlds) * args.episodes, disable=args.quiet, unit="episode") as bar:
         if args.backend == "ros":
             raw = evaluate_ros(args, worlds, cfg, policy, bar)
-        for w in worlds if args.backend == "core" else []:
+        for w in worlds if in_process else []:
             bar.set_description(w.stem)
             raw[w.stem] = evaluate_core(args, str(w), cfg, policy, bar, options)
     results = {

@@ -132,3 +132,13 @@ def test_evaluate_takes_the_grid_backend(tmp_path):
     import json
 
     assert json.loads(out.read_text())["overall"]["episodes"] == 1
+
+
+def test_train_takes_the_grid_backend(tmp_path):
+    from explore.tools import train
+
+    world = generated(tmp_path, 0)
+    run_dir = tmp_path / "run"
+    argv = ["--backend", "grid", "--world", str(world), "--steps", "4", "--run_dir", str(run_dir)]
+    assert train.main([*argv, "--render_every", "0"]) == 0
+    assert (run_dir / "checkpoint.pt").exists()

@@ -18,6 +18,7 @@ curves, no back-offs, no SLAM noise), so compare policies with each other, not w
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -296,22 +297,31 @@ class GridBackend:
 
     def __init__(
         self,
-        world: str | Path,
+        worlds: str | Path | Sequence[Path],
         options: GridSimOptions | None = None,
         start_mode: str = "",
         seed: int = 0,
     ) -> None:
+        """worlds: one world (name or YAML), or several, one drawn per reset (seeded)."""
         if start_mode not in ("", "random"):
             raise ValueError(f"gridsim: start_mode must be '' or 'random', not '{start_mode}'")
         from explore import config
 
-        self.path = config.resolve_world(world)
-        self.world_name = self.path.stem
+        if isinstance(worlds, (str, Path)):
+            worlds = [config.resolve_world(worlds)]
+        if not worlds:
+            raise ValueError("gridsim: no worlds")
+        self.worlds = worlds  # a Sequence: gen:A:B sets write each world on first use
         self.options = options or GridSimOptions()
         self.start_mode = start_mode
         self.rng = np.random.default_rng(seed)
-        self._world = _core.load_world(str(self.path))
+        self._select(Path(self.worlds[0]))
         self.sim: GridExploration | None = None
+
+    def _select(self, path: Path) -> None:
+        self.path = path
+        self.world_name = path.stem
+        self._world = _core.load_world(str(path))
 
     def _random_start(self) -> tuple[float, float]:
         m, r = self._world.map, self.options.resolution_m
@@ -334,6 +344,8 @@ class GridBackend:
         )
 
     def reset(self) -> Observation:
+        if len(self.worlds) > 1:
+            self._select(Path(self.worlds[int(self.rng.integers(len(self.worlds)))]))
         start = self._random_start() if self.start_mode == "random" else None
         self.sim = GridExploration(self.path, self.options, start_xy_m=start)
         if start is None and self._world.start_poses:

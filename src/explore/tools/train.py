@@ -42,7 +42,13 @@ def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="train", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
-    p.add_argument("--backend", choices=("core", "ros"), default="core")
+    p.add_argument(
+        "--backend",
+        choices=("core", "ros", "grid"),
+        default="core",
+        help="core: the in-process stack; ros: the ROS graph; grid: explore.gridsim's grid "
+        "model (no physics or SLAM: quick experiments, pre-training)",
+    )
     p.add_argument("--mode", choices=("train", "eval"), default="train")
     p.add_argument(
         "--world",
@@ -97,7 +103,16 @@ def run_core(args: argparse.Namespace) -> int:
     cfg = load_agent_config(args.agent_config, **overrides)
     worlds = config.resolve_worlds(args.world)
     env_options = config.load_env_options(nav_settings=args.nav_set)
-    if len(worlds) == 1:
+    if args.backend == "grid":
+        from explore.gridsim import GridBackend, GridSimOptions
+
+        grid = GridSimOptions(explored_goal_radius_m=env_options.nav.explored_goal_radius_m)
+        start_mode = args.start_mode or ("random" if len(worlds) > 1 else "")
+        backends = [
+            GridBackend(worlds, grid, start_mode=start_mode, seed=args.seed + 1000 * i)
+            for i in range(max(1, args.envs))
+        ]
+    elif len(worlds) == 1:
         backends = [
             CoreBackend(
                 worlds[0], start_mode=args.start_mode, seed=args.seed + i, options=env_options
@@ -167,7 +182,7 @@ def main(argv: list[str] | None = None) -> int:
     # roslaunch appends __name:= and __log:= to a node's arguments.
     args = build_parser().parse_args([a for a in argv if not a.startswith("__")])
     try:
-        return run_core(args) if args.backend == "core" else run_ros(args)
+        return run_ros(args) if args.backend == "ros" else run_core(args)
     except (ValueError, FileExistsError, RuntimeError) as e:
         print(f"train: {e}", file=sys.stderr)
         return 2

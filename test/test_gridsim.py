@@ -142,3 +142,12 @@ def test_train_takes_the_grid_backend(tmp_path):
     argv = ["--backend", "grid", "--world", str(world), "--steps", "4", "--run_dir", str(run_dir)]
     assert train.main([*argv, "--render_every", "0"]) == 0
     assert (run_dir / "checkpoint.pt").exists()
+
+
+def test_rotation_counts_turns_between_scans_not_grid_zigzags(tmp_path):
+    sim = GridExploration(two_rooms(tmp_path, door=True))
+    assert sim.navigate((5.05, 3.05))  # due east, the start heading
+    assert sim.path_m == pytest.approx(2.0, abs=0.21)
+    assert sim.rotation_rad == pytest.approx(0.0, abs=1e-9)
+    assert sim.navigate((5.05, 5.05))  # then due north: one quarter turn
+    assert sim.rotation_rad == pytest.approx(np.pi / 2, abs=0.2)

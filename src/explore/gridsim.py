@@ -91,6 +91,7 @@ class GridExploration:
         self.path_m = 0.0
         self.rotation_rad = 0.0  # heading changes along the paths driven [rad]
         self.heading_rad = 0.0
+        self._scan_cell = self.cell
         self.trajectory: list[tuple[float, float]] = []  # scan positions of the last goal [m]
         self.decisions = 0
         angles = np.linspace(0.0, 2.0 * np.pi, self.o.num_beams, endpoint=False)
@@ -182,6 +183,16 @@ class GridExploration:
         rows, cols = rows + r0, cols + c0
         return not np.any((rows - goal[0]) ** 2 + (cols - goal[1]) ** 2 <= n * n)
 
+    def _turn_towards_cell(self) -> None:
+        """Heading and rotation from the last scan's cell to this one: the chord, not the
+        8-connected steps, whose zigzag a real robot's controller smooths out."""
+        dr, dc = self.cell[0] - self._scan_cell[0], self.cell[1] - self._scan_cell[1]
+        if dr or dc:
+            heading = math.atan2(dr, dc)
+            self.rotation_rad += abs(math.remainder(heading - self.heading_rad, 2.0 * math.pi))
+            self.heading_rad = heading
+        self._scan_cell = self.cell
+
     def navigate(self, goal_xy_m) -> bool:
         """Drives to a goal along planned paths, sensing on the way; replans when the path ahead
         turns out blocked. Returns whether the robot moved. Counts as one decision."""
@@ -209,15 +220,13 @@ class GridExploration:
                     if path[k][0] != path[k - 1][0] and path[k][1] != path[k - 1][1]
                     else 1.0
                 )
-                heading = math.atan2(path[k][0] - path[k - 1][0], path[k][1] - path[k - 1][1])
-                self.rotation_rad += abs(math.remainder(heading - self.heading_rad, 2.0 * math.pi))
-                self.heading_rad = heading
                 self.cell = path[k]
                 self.path_m += step
                 since_scan += step
                 if since_scan < self.o.sense_every_m and k < len(path) - 1:
                     continue
                 since_scan = 0.0
+                self._turn_towards_cell()
                 self.sense()
                 self.trajectory.append(self.to_xy(self.cell))
                 if self.rho() >= self.o.completion_ratio or (rule and self._target_explored(goal)):

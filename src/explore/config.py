@@ -148,6 +148,19 @@ def load_env_options(
     return o
 
 
+def add_backend_argument(parser: Any) -> None:
+    """The tools' --backend: core (the in-process stack), ros (the ROS graph) or grid
+    (explore.gridsim's grid model: no physics or SLAM; quick experiments, not published
+    tables)."""
+    parser.add_argument(
+        "--backend",
+        choices=("core", "ros", "grid"),
+        default="core",
+        help="core: the in-process stack; ros: the ROS graph; grid: explore.gridsim's grid "
+        "model (no physics or SLAM: quick experiments, not published tables)",
+    )
+
+
 def add_nav_settings_argument(parser: Any) -> None:
     """The tools' repeatable --nav_set KEY=VALUE (nav.yaml overrides for the in-process backend,
     parsed like --set), collected as a list of (key, value) pairs."""
@@ -159,7 +172,7 @@ def add_nav_settings_argument(parser: Any) -> None:
         type=parse_setting,
         default=[],
         metavar="KEY=VALUE",
-        help="core backend: a nav.yaml value, dotted key, YAML value; repeatable. E.g. "
+        help="core and grid backends: a nav.yaml value, dotted key, YAML value; repeatable. E.g. "
         "explored_goal_radius_m=0.4 (the ROS graph takes explore_nav's parameters instead)",
     )
 

@@ -455,13 +455,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--episodes", type=int, default=20)
     p.add_argument("--seed", type=int, default=0)
-    p.add_argument(
-        "--backend",
-        choices=("core", "ros", "grid"),
-        default="core",
-        help="core: the in-process stack; ros: the ROS graph; grid: explore.gridsim's grid model "
-        "(no physics or SLAM; for quick comparisons, not for published tables)",
-    )
+    config.add_backend_argument(p)
     p.add_argument("--agent_config", type=Path, default=config.CONFIG_DIR / "agent.yaml")
     add_settings_argument(
         p,

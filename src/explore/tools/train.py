@@ -42,13 +42,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="train", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
-    p.add_argument(
-        "--backend",
-        choices=("core", "ros", "grid"),
-        default="core",
-        help="core: the in-process stack; ros: the ROS graph; grid: explore.gridsim's grid "
-        "model (no physics or SLAM: quick experiments, pre-training)",
-    )
+    config.add_backend_argument(p)
     p.add_argument("--mode", choices=("train", "eval"), default="train")
     p.add_argument(
         "--world",

@@ -18,7 +18,7 @@ curves, no back-offs, no SLAM noise), so compare policies with each other, not w
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -26,6 +26,7 @@ import numpy as np
 from scipy import ndimage
 
 from explore import _core
+from explore.decision.state import frontier_cells
 from explore.exploration import MapView, NavResult, Observation
 from explore.policies import Frontier, FrontierPolicy, frontier_clusters
 
@@ -44,6 +45,13 @@ class GridSimOptions:
     decision_limit: int = 128  # goals per episode
     path_limit_m: float = 1000.0  # path per episode [m]
     max_replans: int = 20  # per goal, when the path ahead turns out blocked
+
+    @classmethod
+    def from_env_options(cls, env_options: _core.ExploreEnvOptions | None) -> GridSimOptions:
+        """The defaults with the navigator's explored_goal_radius_m of the in-process options
+        (config.load_env_options: nav.yaml and the tools' --nav_set)."""
+        radius = env_options.nav.explored_goal_radius_m if env_options is not None else 0.0
+        return cls(explored_goal_radius_m=radius)
 
 
 def pooled_free(world_map: _core.GridMap, resolution_m: float) -> np.ndarray:
@@ -65,19 +73,20 @@ class GridExploration:
 
     def __init__(
         self,
-        world: str | Path,
+        world: str | Path | _core.World,
         options: GridSimOptions | None = None,
         start_xy_m: tuple[float, float] | None = None,
     ) -> None:
-        """world: a world YAML; start_xy_m: default the world's first start pose."""
+        """world: a world YAML or a loaded world; start_xy_m: default the world's first start
+        pose."""
         self.o = options or GridSimOptions()
-        w = _core.load_world(str(world))
+        w = world if isinstance(world, _core.World) else _core.load_world(str(world))
         m = w.map
         self.free = pooled_free(m, self.o.resolution_m)
         self.origin_xy_m = (m.origin_x_m, m.origin_y_m)
         if start_xy_m is None:
             if not w.start_poses:
-                raise ValueError(f"gridsim: {world} has no start pose; pass start_xy_m")
+                raise ValueError(f"gridsim: {w.yaml_path} has no start pose; pass start_xy_m")
             start_xy_m = (w.start_poses[0].x, w.start_poses[0].y)
         self.cell = self.to_cell(start_xy_m)
         # 4-connected: the planner's diagonal steps need both side cells free (no corner
@@ -167,7 +176,7 @@ class GridExploration:
 
         robot = self.to_xy(self.cell)
         return frontier_clusters(
-            self.known, 50, self.o.resolution_m, self.origin_xy_m, robot, valid
+            self.known, OCCUPIED, self.o.resolution_m, self.origin_xy_m, robot, valid
         )
 
     def _target_explored(self, goal: tuple[int, int]) -> bool:
@@ -176,10 +185,9 @@ class GridExploration:
             return False
         n = int(math.ceil(self.o.explored_goal_radius_m / self.o.resolution_m))
         r0, c0 = max(0, goal[0] - n - 1), max(0, goal[1] - n - 1)
+        # One cell wider than the radius, so the cells within it see all their neighbours.
         patch = self.known[r0 : goal[0] + n + 2, c0 : goal[1] + n + 2]
-        unknown = np.pad(patch == UNKNOWN, 1)
-        near = unknown[:-2, 1:-1] | unknown[2:, 1:-1] | unknown[1:-1, :-2] | unknown[1:-1, 2:]
-        rows, cols = np.nonzero((patch == FREE) & near)
+        rows, cols = np.nonzero(frontier_cells(patch, OCCUPIED))
         rows, cols = rows + r0, cols + c0
         return not np.any((rows - goal[0]) ** 2 + (cols - goal[1]) ** 2 <= n * n)
 
@@ -254,14 +262,23 @@ def step(sim: GridExploration, policy: FrontierPolicy, frontier: Frontier) -> No
         policy.blacklist.append(frontier.goal_xy)
 
 
-def run_greedy(sim: GridExploration, policy: FrontierPolicy) -> GridExploration:
-    """Follows the baseline until the episode ends or no frontier is left."""
+def run_policy(
+    sim: GridExploration,
+    policy: FrontierPolicy,
+    choose: Callable[[GridExploration, FrontierPolicy], Frontier | None],
+) -> GridExploration:
+    """Drives to choose's frontiers until the episode ends or it returns None."""
     while not sim.finished():
-        f = greedy_goal(sim, policy)
+        f = choose(sim, policy)
         if f is None:
             break
         step(sim, policy, f)
     return sim
+
+
+def run_greedy(sim: GridExploration, policy: FrontierPolicy) -> GridExploration:
+    """Follows the baseline."""
+    return run_policy(sim, policy, greedy_goal)
 
 
 def continuation_m(sim: GridExploration, policy: FrontierPolicy, frontier: Frontier) -> float:
@@ -287,12 +304,7 @@ def lookahead_goal(sim: GridExploration, policy: FrontierPolicy, k: int) -> Fron
 
 
 def run_lookahead(sim: GridExploration, policy: FrontierPolicy, k: int) -> GridExploration:
-    while not sim.finished():
-        f = lookahead_goal(sim, policy, k)
-        if f is None:
-            break
-        step(sim, policy, f)
-    return sim
+    return run_policy(sim, policy, lambda s, p: lookahead_goal(s, p, k))
 
 
 NOMINAL_SPEED_MPS = 0.5  # the model's clock: path / this speed [m/s]
@@ -356,7 +368,7 @@ class GridBackend:
         if len(self.worlds) > 1:
             self._select(Path(self.worlds[int(self.rng.integers(len(self.worlds)))]))
         start = self._random_start() if self.start_mode == "random" else None
-        self.sim = GridExploration(self.path, self.options, start_xy_m=start)
+        self.sim = GridExploration(self._world, self.options, start_xy_m=start)
         if start is None and self._world.start_poses:
             self.sim.heading_rad = self._world.start_poses[0].yaw
         return self._observe()

@@ -178,7 +178,7 @@ def summarize(episodes: list[dict[str, Any]]) -> dict[str, Any]:
     }
 
 
-def core_backends(
+def in_process_backends(
     world: str, n: int, seed: int, start_mode: str = "random", options=None, kind: str = "core"
 ):
     """n in-process backends of one world: the core (options: ExploreEnvOptions) or the grid
@@ -189,8 +189,7 @@ def core_backends(
         if kind == "grid":
             from explore.gridsim import GridBackend, GridSimOptions
 
-            radius = options.nav.explored_goal_radius_m if options is not None else 0.0
-            grid = GridSimOptions(explored_goal_radius_m=radius)
+            grid = GridSimOptions.from_env_options(options)
             yield GridBackend(world, grid, start_mode=start_mode, seed=seed * 1000 + i)
         else:
             yield CoreBackend(world, start_mode=start_mode, seed=seed * 1000 + i, options=options)
@@ -198,7 +197,7 @@ def core_backends(
 
 def evaluate_core(args, world: str, cfg, policy, progress, options=None) -> list[dict[str, Any]]:
     out = []
-    backends = core_backends(
+    backends = in_process_backends(
         world, args.episodes, args.seed, args.start_mode, options, kind=args.backend
     )
     for backend in backends:

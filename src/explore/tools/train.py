@@ -100,7 +100,7 @@ def run_core(args: argparse.Namespace) -> int:
     if args.backend == "grid":
         from explore.gridsim import GridBackend, GridSimOptions
 
-        grid = GridSimOptions(explored_goal_radius_m=env_options.nav.explored_goal_radius_m)
+        grid = GridSimOptions.from_env_options(env_options)
         start_mode = args.start_mode or ("random" if len(worlds) > 1 else "")
         backends = [
             GridBackend(worlds, grid, start_mode=start_mode, seed=args.seed + 1000 * i)
@@ -149,7 +149,10 @@ def run_core(args: argparse.Namespace) -> int:
 
 def run_ros(args: argparse.Namespace) -> int:
     if args.init_from is not None or args.set or args.nav_set:
-        print("train: --init_from, --set and --nav_set are for --backend core", file=sys.stderr)
+        print(
+            "train: --init_from, --set and --nav_set are for --backend core or grid",
+            file=sys.stderr,
+        )
         return 2
     launch_args = {
         "world_yaml": config.resolve_world(args.world).resolve(),

@@ -1,7 +1,7 @@
 """Evaluate exploration policies on worlds, in the shape of thesis tables 4.1-4.3.
 
     evaluate --worlds simple complex --policy frontier --episodes 20 --seed 0 \\
-             [--backend core|ros] [--checkpoint FILE] --json out.json --markdown out.md \\
+             [--backend core|ros|grid] [--checkpoint FILE] --json out.json --markdown out.md \\
              [--plots DIR] [--start_mode random]
 
 Each policy runs from N seeded random start poses per world (the simulator's random start, seed

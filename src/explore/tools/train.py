@@ -1,9 +1,10 @@
-"""Train (or evaluate) the D3QN-PER agent on either backend, writing the same run folder.
+"""Train (or evaluate) the D3QN-PER agent on any backend, writing the same run folder.
 
     train --backend core --world simple --steps 10000 --run_dir runs/simple [--envs 2]
     train --backend ros  --world simple --steps 10000 --run_dir runs/simple   # = train.launch
     train --backend core --mode eval --checkpoint runs/simple/checkpoint.pt --episodes 20 ...
     train --backend core --world gen:0:10000 --network qmap --run_dir runs/generalist
+    train --backend grid --world gen:0:10000 ...   # explore.gridsim's grid model, no physics
 
 --world also takes a folder of worlds or generated buildings (gen:A:B, seeds 0-9999 are the
 training set; explore.world_gen), one drawn per episode with random starts. --wall_time_s stops

@@ -18,6 +18,8 @@ PACKAGE_DIR = Path(__file__).resolve().parents[2]
 CONFIG_DIR = PACKAGE_DIR / "config"
 # The policy d3qn runs when evaluating or deploying without a checkpoint: the shipped generalist.
 SHIPPED_POLICY = PACKAGE_DIR / "models" / "qmap_generalist.pt"
+# The utility policy's weights when evaluating without a model file (policy_search's output).
+SHIPPED_UTILITY = PACKAGE_DIR / "models" / "utility_frontier.json"
 WORLDS_DIR = PACKAGE_DIR / "worlds"
 
 # Keys of sim.yaml that only the ROS node reads (time, frames, lockstep), not the core.

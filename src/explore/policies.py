@@ -14,6 +14,9 @@ map and pose, as a robot would).
   blacklisted: any later goal within blacklist_radius_m of it is skipped. Finished when no
   frontier remains.
 - `NearestFrontierPolicy`: the same with gain_scale 0 and no minimum size.
+- `UtilityFrontierPolicy`: the same candidates and blacklist, ranked by a linear utility of
+  each frontier's features (path length, size, the unknown area in view from its goal, ...)
+  whose weights `policy_search` learns on the grid model.
 - `RandomValidPolicy`: a uniform random action among the valid targets (eq. 3.10).
 - `AgentPolicy`: a trained D3QN agent, greedy.
 
@@ -23,16 +26,18 @@ map and pose, as a robot would).
 
 from __future__ import annotations
 
+import json
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 from scipy import ndimage
 
 from explore.decision.actions import VALID
 from explore.decision.state import frontier_cells
-from explore.exploration import Episode
+from explore.exploration import Episode, path_lengths_m
 
 Goal = tuple[float, float, float]
 
@@ -155,6 +160,151 @@ class FrontierPolicy:
         failed = info["nav"] != "succeeded" or info["outcome"] != "moved"
         if (failed and info["outcome"] != "completed") or gain < self.o.min_gain_nat_m2:
             self.blacklist.append(goal[:2])
+
+
+def visible_unknown_m2(
+    grid: np.ndarray,
+    occupied_threshold: int,
+    resolution_m: float,
+    origin_xy_m,
+    points_xy_m: np.ndarray,
+    ranges_m: tuple[float, ...],
+    num_rays: int = 120,
+    wall_margin_m: float = 0.0,
+) -> np.ndarray:
+    """float [N, len(ranges_m)]: the unknown area a 360-degree scan from each point would see
+    within each range if unknown space were empty [m^2]. Rays stop at the first occupied cell;
+    beyond the grid is unknown. The area is the polar integral sum(r dr dtheta) over the unknown
+    samples (every half cell), so it does not depend on the grid's resolution. Obstacles grow by
+    wall_margin_m (whole cells, rounded down) first: a SLAM grid draws walls with gaps of a cell
+    or two that rays would see through."""
+    h, w = grid.shape
+    margin = int(wall_margin_m / resolution_m + 1e-9)
+    if margin > 0:
+        walls = ndimage.maximum_filter(grid, size=2 * margin + 1, mode="constant", cval=-1)
+        grid = np.where(walls >= occupied_threshold, walls, grid)
+    dr = 0.5 * resolution_m
+    r_m = np.arange(0.0, max(ranges_m), dr)
+    angles = np.linspace(0.0, 2.0 * np.pi, num_rays, endpoint=False)
+    dx, dy = np.cos(angles)[:, None] * r_m, np.sin(angles)[:, None] * r_m
+    area = r_m * dr * (2.0 * np.pi / num_rays)  # [m^2] per sample
+    out = np.zeros((len(points_xy_m), len(ranges_m)))
+    for i, (x, y) in enumerate(points_xy_m):
+        cols = np.floor((x + dx - origin_xy_m[0]) / resolution_m).astype(np.int64)
+        rows = np.floor((y + dy - origin_xy_m[1]) / resolution_m).astype(np.int64)
+        inside = (rows >= 0) & (rows < h) & (cols >= 0) & (cols < w)
+        v = np.where(inside, grid[np.clip(rows, 0, h - 1), np.clip(cols, 0, w - 1)], -1)
+        blocked = v >= occupied_threshold
+        first = np.where(blocked.any(1), blocked.argmax(1), len(r_m))
+        seen = (np.arange(len(r_m))[None, :] < first[:, None]) & (v < 0)
+        per_radius = (seen * area).sum(0)
+        out[i] = [per_radius[r_m <= r].sum() for r in ranges_m]
+    return out
+
+
+@dataclass
+class UtilityOptions(FrontierOptions):
+    """A frontier policy that ranks by a linear utility of each frontier's features, its
+    weights found by policy search (`rosrun explore policy_search`). The defaults are the
+    frontier baseline's ranking (3 x distance - size, over 3)."""
+
+    # Per feature of UTILITY_FEATURES, in its inverse unit; the lowest score wins.
+    weights: tuple[float, ...] = (0.0, -1.0 / 3.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0)
+    view_range_m: float = 10.0  # view_m2's range: the lidar's [m]
+    near_range_m: float = 4.0  # view_near_m2's range [m]
+    # Walls grow by this before the views are cast (whole cells, rounded down: none on the grid
+    # model's 0.2 m cells, two on a 0.05 m SLAM grid, whose walls have gaps rays see through) [m]
+    view_wall_margin_m: float = 0.1
+    neighbour_radius_m: float = 5.0  # neighbours' radius [m]
+    isolation_cap_m: float = 30.0  # isolation_m when it is the only frontier [m]
+
+
+UTILITY_FEATURES = (
+    "path_m",  # path length to the goal through known free space [m]
+    "size_m",  # the cluster's length [m]
+    "view_m2",  # unknown area visible from the goal within view_range_m [m^2]
+    "view_near_m2",  # the same within near_range_m [m^2]
+    "distance_m",  # straight line to the cluster's nearest cell (the baseline's) [m]
+    "isolation_m",  # straight line to the nearest other frontier's goal [m]
+    "neighbours",  # other frontiers' goals within neighbour_radius_m
+    "rank",  # position in the baseline's order (0 = its choice)
+)
+
+
+def utility_features(
+    o: UtilityOptions,
+    ranked: list[Frontier],
+    grid: np.ndarray,
+    occupied_threshold: int,
+    resolution_m: float,
+    origin_xy_m,
+    lengths_m: np.ndarray,
+) -> np.ndarray:
+    """float [N, len(UTILITY_FEATURES)] for the baseline's ranked frontiers. A goal no path leads
+    to gets the longest path of those that have one plus its straight-line distance (as the
+    agents' acting_bias). lengths_m: path_lengths_m's grid [m]."""
+    goals = np.array([f.goal_xy for f in ranked])
+    cols = np.floor((goals[:, 0] - origin_xy_m[0]) / resolution_m).astype(np.int64)
+    rows = np.floor((goals[:, 1] - origin_xy_m[1]) / resolution_m).astype(np.int64)
+    path = lengths_m[rows, cols].astype(float)
+    straight = np.array([f.distance_m for f in ranked])
+    finite = np.isfinite(path)
+    path = np.where(finite, path, (path[finite].max() if finite.any() else 0.0) + straight)
+    views = visible_unknown_m2(
+        grid,
+        occupied_threshold,
+        resolution_m,
+        origin_xy_m,
+        goals,
+        (o.view_range_m, o.near_range_m),
+        wall_margin_m=o.view_wall_margin_m,
+    )
+    between = np.hypot(*(goals[:, None, :] - goals[None, :, :]).transpose(2, 0, 1))
+    np.fill_diagonal(between, np.inf)
+    isolation = np.minimum(between.min(1), o.isolation_cap_m)
+    neighbours = (between < o.neighbour_radius_m).sum(1)
+    sizes = np.array([f.size_m for f in ranked])
+    rank = np.arange(len(ranked), dtype=float)
+    return np.stack(
+        [path, sizes, views[:, 0], views[:, 1], straight, isolation, neighbours, rank], 1
+    )
+
+
+class UtilityFrontierPolicy(FrontierPolicy):
+    """The frontier baseline's candidates and blacklist, ranked by UtilityOptions.weights."""
+
+    name = "utility"
+
+    def __init__(self, options: UtilityOptions | None = None) -> None:
+        super().__init__(options or UtilityOptions())
+
+    def goal(self, episode: Episode) -> Goal | None:
+        ranked = self.ranked(find_frontiers(episode))
+        if not ranked:
+            return None
+        best = ranked[0]
+        if len(ranked) > 1:
+            m, threshold = episode.obs.map, episode.cfg.grid.occupied_threshold
+            lengths = path_lengths_m(m, episode.obs.pose[:2], threshold)
+            phi = utility_features(
+                self.o, ranked, m.grid, threshold, m.resolution_m, m.origin_xy_m, lengths
+            )
+            best = ranked[int(np.argmin(phi @ np.asarray(self.o.weights)))]
+        return (*best.goal_xy, _yaw_towards(episode.obs.pose, best.goal_xy))
+
+
+def load_utility_policy(path) -> UtilityFrontierPolicy:
+    """The utility policy of a policy_search model file."""
+    try:
+        options = json.loads(Path(path).read_text())["options"]
+        options["weights"] = tuple(float(w) for w in options["weights"])
+        if len(options["weights"]) != len(UTILITY_FEATURES):
+            raise ValueError(
+                f"{len(options['weights'])} weights for {len(UTILITY_FEATURES)} features"
+            )
+        return UtilityFrontierPolicy(UtilityOptions(**options))
+    except (OSError, ValueError, KeyError, TypeError) as e:
+        raise ValueError(f"utility model {path}: {e}") from e
 
 
 class NearestFrontierPolicy(FrontierPolicy):

@@ -92,6 +92,8 @@ def make_policy(
 
     if name in policies.BASELINES:
         return policies.make_baseline(name, seed)
+    if name == "utility":
+        return policies.load_utility_policy(checkpoint or config.SHIPPED_UTILITY)
     if name == "d3qn":
         from explore.decision import D3QNAgent, checkpoint_overrides, load_checkpoint, state_shape
         from explore.decision.config import with_overrides
@@ -103,7 +105,7 @@ def make_policy(
         agent = D3QNAgent(cfg, n_actions(cfg), state_shape(cfg), seed=seed)
         load_checkpoint(checkpoint, agent, resume=False)
         return policies.AgentPolicy(agent)
-    raise ValueError(f"unknown policy '{name}' (frontier, nearest, random, d3qn)")
+    raise ValueError(f"unknown policy '{name}' (frontier, nearest, random, utility, d3qn)")
 
 
 def episode_config(policy, cfg):
@@ -444,13 +446,16 @@ def build_parser() -> argparse.ArgumentParser:
         "--markdown), the frontier run as the baseline",
     )
     p.add_argument(
-        "--policy", default="frontier", choices=("frontier", "nearest", "random", "d3qn")
+        "--policy",
+        default="frontier",
+        choices=("frontier", "nearest", "random", "utility", "d3qn"),
     )
     p.add_argument(
         "--checkpoint",
         type=Path,
         help="d3qn: the trained checkpoint (default: the shipped generalist, "
-        "models/qmap_generalist.pt)",
+        "models/qmap_generalist.pt); utility: its policy_search model file (default "
+        "models/utility_frontier.json)",
     )
     p.add_argument("--episodes", type=int, default=20)
     p.add_argument("--seed", type=int, default=0)
@@ -515,6 +520,7 @@ def main(argv: list[str] | None = None) -> int:
     in_process = args.backend in ("core", "grid")
     options = config.load_env_options(nav_settings=args.nav_set) if in_process else None
     raw: dict[str, list] = {}
+    shipped = {"d3qn": config.SHIPPED_POLICY, "utility": config.SHIPPED_UTILITY}
     with tqdm(total=len(worlds) * args.episodes, disable=args.quiet, unit="episode") as bar:
         if args.backend == "ros":
             raw = evaluate_ros(args, worlds, cfg, policy, bar)
@@ -523,8 +529,8 @@ def main(argv: list[str] | None = None) -> int:
             raw[w.stem] = evaluate_core(args, str(w), cfg, policy, bar, options)
     results = {
         "policy": args.policy,
-        "checkpoint": str(args.checkpoint or config.SHIPPED_POLICY)
-        if args.policy == "d3qn"
+        "checkpoint": str(args.checkpoint or shipped[args.policy])
+        if args.policy in shipped
         else "",
         "backend": args.backend,
         "seed": args.seed,

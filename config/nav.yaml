@@ -15,6 +15,10 @@ stuck_min_progress_m: 0.1  #   a longer replan is no lack of progress) shrank by
 oscillation_timeout_s: 20.0  # abort "oscillation" when the robot stayed within oscillation_distance_m of one
 oscillation_distance_m: 0.5  #   point this long (move_base's rule); 0 = never [s] [0, inf), [m] (0, inf)
 goal_timeout_s: 120.0      # abort "timed_out" after this long on one goal, ROS time; 0 = never [s]
+detour_factor: 0.0         # abort "detour" once the robot drove more than this x the goal's first plan plus
+detour_slack_m: 10.0       #   detour_slack_m: plans through unknown space that grow as the map closes them show
+                           #   progress along each new plan and can drive the whole goal timeout; chosen: 0 = never
+                           #   (default behaviour unchanged) [1] [0, inf), [m] [0, inf)
 collision_abort_s: 3.0     # abort "blocked" after the local plan is in collision this long [s]
 escape_speed_mps: 0.1      # a footprint overlapping an obstacle backs away from it at this speed meanwhile; 0 = stand still [m/s] [0, inf)
 bump_backoff_m: 0.1        # after a collision, the next goal first backs this far against the command that hit (at escape_speed_mps); 0 = off [m] [0, inf)

@@ -30,6 +30,8 @@ void BindEnv(py::module_& m) {
       .def_readwrite("stuck_timeout_s", &NavigatorOptions::stuck_timeout_s)
       .def_readwrite("stuck_min_progress_m", &NavigatorOptions::stuck_min_progress_m)
       .def_readwrite("oscillation_timeout_s", &NavigatorOptions::oscillation_timeout_s)
+      .def_readwrite("detour_factor", &NavigatorOptions::detour_factor)
+      .def_readwrite("detour_slack_m", &NavigatorOptions::detour_slack_m)
       .def_readwrite("oscillation_distance_m", &NavigatorOptions::oscillation_distance_m)
       .def_readwrite("goal_timeout_s", &NavigatorOptions::goal_timeout_s)
       .def_readwrite("collision_abort_s", &NavigatorOptions::collision_abort_s)

@@ -57,6 +57,8 @@ void Validate(const NavigatorOptions& o) {
   if (!(o.oscillation_distance_m > 0.0)) {
     throw std::invalid_argument("oscillation_distance_m must be > 0");
   }
+  if (!(o.detour_factor >= 0.0)) throw std::invalid_argument("detour_factor must be >= 0");
+  if (!(o.detour_slack_m >= 0.0)) throw std::invalid_argument("detour_slack_m must be >= 0");
 }
 
 Navigator::Navigator(NavigatorOptions options)
@@ -189,6 +191,7 @@ bool Navigator::Replan(const Pose2& robot, double now_s, CycleResult* result) {
   // the way longer, which is no lack of progress (plans through unknown space do this often).
   // The no-progress clock keeps running, so a robot that stands still is still stuck.
   goal_->best_remaining_m = std::max(goal_->best_remaining_m, RemainingPathLength(robot));
+  if (!goal_->first_plan_m) goal_->first_plan_m = RemainingPathLength(robot);
   result->replanned = true;
   return true;
 }
@@ -221,6 +224,9 @@ CycleResult Navigator::Cycle(double now_s, const Pose2& robot, const Twist2& vel
     bump_cmd_.reset();
   }
   goal_->first_cycle = false;
+  const Eigen::Vector2d here(robot.x, robot.y);
+  if (goal_->last_xy) goal_->driven_m += (here - *goal_->last_xy).norm();
+  goal_->last_xy = here;
   if (now_s < goal_->backoff_until_s) {
     result.cmd = goal_->backoff_cmd;
     last_cmd_ = result.cmd;
@@ -242,6 +248,10 @@ CycleResult Navigator::Cycle(double now_s, const Pose2& robot, const Twist2& vel
   }
   if (options_.goal_timeout_s > 0.0 && now_s - goal_->start_s > options_.goal_timeout_s) {
     return Abort("timed_out");
+  }
+  if (options_.detour_factor > 0.0 && goal_->first_plan_m &&
+      goal_->driven_m > options_.detour_factor * *goal_->first_plan_m + options_.detour_slack_m) {
+    return Abort("detour");
   }
   if (options_.explored_goal_radius_m > 0.0 && goal_->new_map) {
     goal_->new_map = false;
@@ -306,7 +316,6 @@ CycleResult Navigator::Cycle(double now_s, const Pose2& robot, const Twist2& vel
   // Oscillation: plans that keep changing can each show progress while the robot goes back
   // and forth, so it must also get oscillation_distance_m away from where it was.
   if (options_.oscillation_timeout_s > 0.0) {
-    const Eigen::Vector2d here(robot.x, robot.y);
     if (!goal_->anchor_s || (here - goal_->anchor).norm() > options_.oscillation_distance_m) {
       goal_->anchor = here;
       goal_->anchor_s = now_s;

@@ -175,6 +175,33 @@ TEST(Navigator, TypedAborts) {
   }
 }
 
+TEST(Navigator, DrivingFarMoreThanTheFirstPlanIsADetour) {
+  // The first plan is 2.5 m; the robot then sweeps 1 m back and forth (so neither stuck nor
+  // oscillation ends it): detour once it has driven 2 x 2.5 + 1 m.
+  NavigatorOptions o = Options();
+  o.stuck_timeout_s = 100.0;
+  o.oscillation_timeout_s = 0.0;
+  o.detour_factor = 2.0;
+  o.detour_slack_m = 1.0;
+  Navigator nav(o);
+  nav.SetMap(Room(false));
+  nav.SetGoal({3.0, 1.0, 0.0}, 0.0);
+  CycleResult r;
+  double driven = 0.0;
+  for (int i = 0; i < 100 && (r.state == GoalState::kActive || i == 0); ++i) {
+    r = nav.Cycle(0.1 * i, {i % 2 ? 1.5 : 0.5, 1.0, 0.0}, {}, false);
+    if (r.state == GoalState::kActive && i > 0) driven += 1.0;
+  }
+  EXPECT_EQ(r.message, "detour");
+  EXPECT_DOUBLE_EQ(driven, 6.0);  // 6 m did not abort, the 7th metre did
+  o.detour_factor = 0.0;  // off: the same sweep goes on
+  Navigator off(o);
+  off.SetMap(Room(false));
+  off.SetGoal({3.0, 1.0, 0.0}, 0.0);
+  for (int i = 0; i < 100; ++i) r = off.Cycle(0.1 * i, {i % 2 ? 1.5 : 0.5, 1.0, 0.0}, {}, false);
+  EXPECT_EQ(r.state, GoalState::kActive) << r.message;
+}
+
 TEST(Navigator, ALongerPlanAfterAMapChangeIsNotALackOfProgress) {
   // A wall grows across the way (as walls appear while planning through unknown space): the
   // detour is 1.5 m longer, more than the robot can make up within stuck_timeout_s, yet it

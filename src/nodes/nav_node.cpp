@@ -117,6 +117,8 @@ nav::NavigatorOptions ReadNavigatorOptions(ParamReader& r, const sim::FootprintO
   EXPLORE_READ(r, "", o, stuck_timeout_s);
   EXPLORE_READ(r, "", o, stuck_min_progress_m);
   EXPLORE_READ(r, "", o, oscillation_timeout_s);
+  EXPLORE_READ(r, "", o, detour_factor);
+  EXPLORE_READ(r, "", o, detour_slack_m);
   EXPLORE_READ(r, "", o, oscillation_distance_m);
   EXPLORE_READ(r, "", o, goal_timeout_s);
   EXPLORE_READ(r, "", o, collision_abort_s);

@@ -37,6 +37,12 @@ struct NavigatorOptions {
   double oscillation_timeout_s = 20.0;
   double oscillation_distance_m = 0.5;   ///< see oscillation_timeout_s, m (0, inf)
   double goal_timeout_s = 120.0;         ///< abort "timed_out" after this long, 0 = never, s
+  /// Abort "detour" once the robot has driven more than detour_factor x the goal's first plan
+  /// plus detour_slack_m. Plans through unknown space that grow each time the map closes them
+  /// show progress along every new plan, so neither stuck nor oscillation ends them, and the
+  /// robot can drive a goal's whole time budget towards a goal 3 m away. [0, inf); 0 = never
+  double detour_factor = 0.0;
+  double detour_slack_m = 10.0;          ///< see detour_factor, m [0, inf)
   double collision_abort_s = 3.0;        ///< abort "blocked" when in collision this long, s
   /// A robot whose footprint overlaps an obstacle backs away from it at this speed, down the
   /// distance field's gradient, instead of standing still, m/s [0, inf); 0 = no escape
@@ -158,6 +164,9 @@ class Navigator {
     std::optional<double> anchor_s;  // when the robot was last at anchor
     Eigen::Vector2d anchor = Eigen::Vector2d::Zero();
     std::vector<Eigen::Vector2d> path;
+    std::optional<double> first_plan_m;        // length of the goal's first plan, m
+    double driven_m = 0.0;                     // path driven since the goal came, m
+    std::optional<Eigen::Vector2d> last_xy;    // the robot at the last cycle
   };
 
   CycleResult Abort(const std::string& reason);

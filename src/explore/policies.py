@@ -35,7 +35,7 @@ from pathlib import Path
 import numpy as np
 from scipy import ndimage
 
-from explore.decision.actions import VALID
+from explore.decision.actions import VALID, point_cells
 from explore.decision.state import frontier_cells
 from explore.exploration import Episode, path_lengths_m
 
@@ -190,9 +190,10 @@ def visible_unknown_m2(
     area = r_m * dr * (2.0 * np.pi / num_rays)  # [m^2] per sample
     out = np.zeros((len(points_xy_m), len(ranges_m)))
     for i, (x, y) in enumerate(points_xy_m):
-        cols = np.floor((x + dx - origin_xy_m[0]) / resolution_m).astype(np.int64)
-        rows = np.floor((y + dy - origin_xy_m[1]) / resolution_m).astype(np.int64)
-        inside = (rows >= 0) & (rows < h) & (cols >= 0) & (cols < w)
+        samples = np.stack([x + dx, y + dy], -1).reshape(-1, 2)
+        rows, cols, inside = (
+            a.reshape(dx.shape) for a in point_cells(samples, grid.shape, resolution_m, origin_xy_m)
+        )
         v = np.where(inside, grid[np.clip(rows, 0, h - 1), np.clip(cols, 0, w - 1)], -1)
         blocked = v >= occupied_threshold
         first = np.where(blocked.any(1), blocked.argmax(1), len(r_m))
@@ -244,8 +245,7 @@ def utility_features(
     to gets the longest path of those that have one plus its straight-line distance (as the
     agents' acting_bias). lengths_m: path_lengths_m's grid [m]."""
     goals = np.array([f.goal_xy for f in ranked])
-    cols = np.floor((goals[:, 0] - origin_xy_m[0]) / resolution_m).astype(np.int64)
-    rows = np.floor((goals[:, 1] - origin_xy_m[1]) / resolution_m).astype(np.int64)
+    rows, cols, _ = point_cells(goals, lengths_m.shape, resolution_m, origin_xy_m)
     path = lengths_m[rows, cols].astype(float)
     straight = np.array([f.distance_m for f in ranked])
     finite = np.isfinite(path)

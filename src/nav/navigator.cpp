@@ -190,8 +190,9 @@ bool Navigator::Replan(const Pose2& robot, double now_s, CycleResult* result) {
   // Progress is measured along the current plan: a wall the map grew across the old one makes
   // the way longer, which is no lack of progress (plans through unknown space do this often).
   // The no-progress clock keeps running, so a robot that stands still is still stuck.
-  goal_->best_remaining_m = std::max(goal_->best_remaining_m, RemainingPathLength(robot));
-  if (!goal_->first_plan_m) goal_->first_plan_m = RemainingPathLength(robot);
+  const double remaining = RemainingPathLength(robot);
+  goal_->best_remaining_m = std::max(goal_->best_remaining_m, remaining);
+  if (!goal_->first_plan_m) goal_->first_plan_m = remaining;
   result->replanned = true;
   return true;
 }

@@ -108,6 +108,18 @@ def make_policy(
     raise ValueError(f"unknown policy '{name}' (frontier, nearest, random, utility, d3qn)")
 
 
+def evaluation_config(agent_config: Path, settings: dict[str, Any], until: float | None):
+    """The host's agent configuration for evaluation episodes: agent_config with settings (--set)
+    on top; a failure does not end the episode; until (if given) the rho that ends every
+    world's episode."""
+    cfg = load_agent_config(agent_config, **settings)
+    cfg = replace(cfg, reward=replace(cfg.reward, end_on_failure=False))
+    if until is not None:
+        cfg.episode.completion_ratio = {}
+        cfg.episode.default_completion_ratio = until
+    return cfg
+
+
 def episode_config(policy, cfg):
     """The configuration episodes run with: an agent's own (the window, masks and targets it
     acts with, as make_policy set them up), else the host's."""
@@ -498,11 +510,7 @@ def main(argv: list[str] | None = None) -> int:
     if not args.worlds:
         parser.error("--worlds is required (unless --compare)")
     try:
-        cfg = load_agent_config(args.agent_config, **dict(args.set))
-        cfg = replace(cfg, reward=replace(cfg.reward, end_on_failure=False))
-        if args.until is not None:
-            cfg.episode.completion_ratio = {}
-            cfg.episode.default_completion_ratio = args.until
+        cfg = evaluation_config(args.agent_config, dict(args.set), args.until)
         policy = make_policy(args.policy, args.seed, args.checkpoint, cfg, dict(args.set))
         cfg = episode_config(policy, cfg)
         # Names, YAML paths, folders of worlds and gen:A:B sets, as train takes them.

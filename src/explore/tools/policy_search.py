@@ -25,7 +25,7 @@ import json
 import shlex
 import sys
 import time
-from dataclasses import asdict, dataclass, replace
+from dataclasses import asdict, dataclass
 from multiprocessing import Pool
 from pathlib import Path
 from typing import Any
@@ -33,7 +33,6 @@ from typing import Any
 import numpy as np
 
 from explore import config
-from explore.decision.config import load_agent_config
 from explore.policies import UTILITY_FEATURES, UtilityFrontierPolicy, UtilityOptions
 
 # A typical magnitude of each feature: the search samples weight x scale, so one spread fits
@@ -60,13 +59,12 @@ _worker: dict[str, Any] = {}
 
 
 def _init_worker(protocol: Protocol) -> None:
-    cfg = load_agent_config(config.CONFIG_DIR / "agent.yaml", **dict(protocol.settings))
-    cfg = replace(cfg, reward=replace(cfg.reward, end_on_failure=False))
-    cfg.episode.completion_ratio = {}
-    cfg.episode.default_completion_ratio = protocol.until
+    from explore.tools.evaluate import evaluation_config
+
+    cfg_path = config.CONFIG_DIR / "agent.yaml"
     _worker.update(
         protocol=protocol,
-        cfg=cfg,
+        cfg=evaluation_config(cfg_path, dict(protocol.settings), protocol.until),
         options=config.load_env_options(nav_settings=list(protocol.nav_settings)),
     )
 

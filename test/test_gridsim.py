@@ -142,6 +142,10 @@ def test_train_takes_the_grid_backend(tmp_path):
     argv = ["--backend", "grid", "--world", str(world), "--steps", "4", "--run_dir", str(run_dir)]
     assert train.main([*argv, "--render_every", "0"]) == 0
     assert (run_dir / "checkpoint.pt").exists()
+    # A resume under other navigation settings is refused; under the same ones it goes on.
+    resume = [*argv[:-3], "8", *argv[-2:], "--render_every", "0", "--resume"]
+    assert train.main([*resume, "--nav_set", "explored_goal_radius_m=0.4"]) == 2
+    assert train.main(resume) == 0
 
 
 def test_rotation_counts_turns_between_scans_not_grid_zigzags(tmp_path):

@@ -202,6 +202,19 @@ def test_run_refuses_to_overwrite_or_resume_from_nothing(tmp_path) -> None:
         )
 
 
+def test_resume_refuses_another_environment(tmp_path) -> None:
+    env = {"backend": "core", "world": "simple", "options": {"nav": {"detour_factor": 0.0}}}
+    make_run(tmp_path, steps=2, environment=env).run()
+    other = env | {"options": {"nav": {"detour_factor": 3.0}}}
+    with pytest.raises(CheckpointError, match=r"nav\.detour_factor: saved 0\.0, now 3\.0"):
+        make_run(tmp_path, steps=4, resume=True, environment=other)
+    # The refusal leaves the record as it was: the same environment still resumes.
+    assert make_run(tmp_path, steps=4, resume=True, environment=env).agent.steps == 2
+    # Runs recorded before environments were (and hosts that record none) are not checked.
+    make_run(tmp_path, steps=4, resume=True).run()
+    assert make_run(tmp_path, steps=6, resume=True, environment=other).agent.steps == 4
+
+
 def test_eval_mode_does_not_learn_or_write_checkpoints(tmp_path) -> None:
     make_run(tmp_path, steps=4).run()
     ev = Run(

@@ -85,6 +85,27 @@ def assign_fields(target: Any, values: dict[str, Any], where: str) -> None:
             setattr(target, key, type(current)(value))
 
 
+def option_fields(source: Any) -> dict[str, Any]:
+    """The fields of a bound option struct as plain values, nested structs as mappings: what
+    assign_fields reads, so a run can record the options it was built with."""
+
+    def plain(value: Any) -> Any:
+        if isinstance(value, (bool, int, float, str)):
+            return value
+        if isinstance(value, (list, tuple)):
+            return [plain(v) for v in value]
+        # A bound struct (an enum converts to int and is kept by name instead).
+        if type(value).__module__.startswith("explore._core") and not hasattr(value, "__int__"):
+            return option_fields(value)
+        return str(value)
+
+    return {
+        key: plain(getattr(source, key))
+        for key in dir(source)
+        if not key.startswith("_") and not callable(getattr(source, key))
+    }
+
+
 def load_robot_model(path: Path = CONFIG_DIR / "robot.yaml") -> _core.RobotModel:
     """The robot's footprint and lidar from config/robot.yaml."""
     doc = {k: v for k, v in read_yaml(path).items() if k not in _URDF_ONLY_KEYS}

@@ -46,6 +46,7 @@ from explore.decision import (
     save_checkpoint,
     state_shape,
 )
+from explore.decision.checkpoint import differences
 from explore.deploy import CompletionOptions, MapCompletion
 from explore.exploration import Backend, Episode, n_actions
 from explore.map_io import save_map
@@ -74,6 +75,10 @@ class RunOptions:
     wall_time_s: float = 0.0  # stop (with a checkpoint) after this much wall time; 0 = none [s]
     return_to_start: bool = False  # deploy: drive back to the episode's start pose when done
     completion: CompletionOptions = field(default_factory=CompletionOptions)  # deploy
+    # What the host built its backends from (backend, worlds, start mode, the resolved
+    # simulator, SLAM and navigation options), as plain JSON values; recorded in config.json,
+    # and a resume refuses a run recorded with different ones. Empty: not recorded or checked.
+    environment: dict[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         if self.mode not in MODES:
@@ -151,6 +156,7 @@ class Run:
     def _resume(self) -> None:
         if not self.ckpt_path.exists():
             raise CheckpointError(f"{self.ckpt_path}: no checkpoint to resume from")
+        self._check_environment()
         meta = load_checkpoint(self.ckpt_path, self.agent)
         self.episode = int(meta.get("episode", 0))
         if self.log_path.exists():  # episodes after the checkpoint were not learned from
@@ -161,6 +167,26 @@ class Run:
             ]
             self.log_path.write_text("".join(line + "\n" for line in kept))
         print(f"resumed {self.ckpt_path}: episode {self.episode}, {self.agent.steps} decisions")
+
+    def _check_environment(self) -> None:
+        """A resumed run must learn in the environment it learnt in so far: the agent's
+        configuration is checked with the checkpoint, the backends' here (config.json)."""
+        saved_path = self.run_dir / "config.json"
+        if not self.opt.environment or not saved_path.exists():
+            return
+        try:
+            saved = json.loads(saved_path.read_text())["run"].get("environment") or {}
+        except (ValueError, KeyError, TypeError) as e:
+            raise CheckpointError(f"{saved_path}: unreadable ({e})") from e
+        current = json.loads(json.dumps(_plain(self.opt.environment)))
+        diffs = differences(saved, current) if saved else []
+        if diffs:
+            raise CheckpointError(
+                f"{self.run_dir} was trained in another environment than this resume would"
+                f" continue it in: {'; '.join(diffs)}. Resume with the same backend, worlds,"
+                " --nav_set and config files, or start a new run_dir with --init_from"
+                f" {self.ckpt_path}"
+            )
 
     @property
     def training(self) -> bool:

@@ -126,11 +126,12 @@ def checkpoint_overrides(path: Path | str) -> dict[str, Any]:
         raise CheckpointError(f"{path}: not a readable checkpoint ({type(e).__name__}: {e})") from e
 
 
-def _differences(saved: Any, current: Any, prefix: str = "") -> list[str]:
+def differences(saved: Any, current: Any, prefix: str = "") -> list[str]:
+    """Where two nested mappings differ, one 'dotted.key: saved X, now Y' per leaf."""
     if isinstance(saved, dict) and isinstance(current, dict):
         out = []
         for k in sorted(set(saved) | set(current), key=str):
-            out += _differences(saved.get(k), current.get(k), f"{prefix}{k}.")
+            out += differences(saved.get(k), current.get(k), f"{prefix}{k}.")
         return out
     return [] if saved == current else [f"{prefix[:-1]}: saved {saved!r}, now {current!r}"]
 
@@ -221,7 +222,7 @@ def load_checkpoint(
         saved_cfg = _model_config(saved_cfg)
         now_cfg = _model_config(now_cfg)
     keys = ("network", "n_actions", "in_shape") if resume else _shape_keys(str(now["network"]))
-    diffs = _differences(
+    diffs = differences(
         {k: meta.get(k) for k in keys} | {"config": saved_cfg},
         {k: now[k] for k in keys} | {"config": now_cfg},
     )

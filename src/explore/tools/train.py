@@ -14,7 +14,10 @@ with a checkpoint after that long (the recipes of `make train-*`; --resume conti
 --envs environments on threads beside the learner; --backend ros runs `roslaunch explore
 train.launch` with the same arguments. Both write run_dir/episodes.jsonl, checkpoint.pt, tb/
 (explore.training), and a checkpoint of one backend loads on the other. Interrupt with Ctrl-C:
-the checkpoint is saved, and --resume continues it.
+the checkpoint is saved, and --resume continues it. A resume must match the run's agent
+configuration (the checkpoint) and, on the core and grid backends, the backend, --world,
+--start_mode and the resolved simulator, SLAM and navigation options (run_dir/config.json):
+other --set or --nav_set values, or an edited config file, are refused, naming the differences.
 """
 
 from __future__ import annotations
@@ -136,6 +139,12 @@ def run_core(args: argparse.Namespace) -> int:
         render_every=args.render_every,
         seed=args.seed,
         wall_time_s=args.wall_time_s,
+        environment={
+            "backend": args.backend,
+            "world": str(args.world),
+            "start_mode": args.start_mode,
+            "options": config.option_fields(env_options),
+        },
     )
     run = Run(options, cfg, backends)
     # Ctrl-C: finish through Run's shutdown path (checkpoint) rather than a traceback.

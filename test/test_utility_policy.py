@@ -163,3 +163,10 @@ def test_search_writes_a_model_that_evaluate_runs_and_resumes(tmp_path):
     args += ["--checkpoint", str(out), "--episodes", "1", "--start_mode", "", "--quiet"]
     assert evaluate.main([*args, "--json", str(result)]) == 0
     assert json.loads(result.read_text())["checkpoint"] == str(out)
+    # Its learning curve: one row per generation, and a picture.
+    from explore.tools import render_tool
+
+    png = tmp_path / "search.png"
+    assert render_tool.main(["search", str(out), "--out", str(png)]) == 0
+    assert png.stat().st_size > 10_000
+    assert render_tool.main(["search", str(result), "--out", str(png)]) == 2  # not a model

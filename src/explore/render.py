@@ -215,6 +215,58 @@ def training_curves(run_dir: Path, out: Path, window: int = 100) -> dict[str, li
     return bins
 
 
+def search_curves(model_path: Path, out: Path) -> list[dict[str, float]]:
+    """The learning curve of a policy_search model file (models/utility_frontier.json): per
+    generation the objective (total path on its training maps, an unfinished episode counted
+    as the whole path budget) of the best candidate, of the mean (the first candidate) and the
+    population's median, against generation 0's mean (the weights it started from); and the
+    mean weights, times the search's feature scales so they share one axis. Returns the rows."""
+    import json
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from explore.tools.policy_search import FEATURE_SCALES
+
+    try:
+        model = json.loads(Path(model_path).read_text())
+        history, features = model["search"]["history"], model["features"]
+    except (OSError, ValueError, KeyError, TypeError) as e:
+        raise ValueError(f"{model_path}: not a policy_search model ({e})") from e
+    if not history:
+        raise ValueError(f"{model_path}: no generation searched yet")
+    gens = np.arange(len(history))
+    fig, (ax, aw) = plt.subplots(1, 2, figsize=(13, 4))
+    for key, label in (
+        ("best_objective_m", "best candidate"),
+        ("mean_objective_m", "mean"),
+        ("population_median_m", "population median"),
+    ):
+        ax.plot(gens, [h[key] for h in history], "o-", ms=3, label=label)
+    ax.axhline(history[0]["mean_objective_m"], color="gray", ls="--", label="start weights")
+    ax.set_xlabel("generation")
+    ax.set_ylabel("objective: total path [m]")
+    ax.legend()
+    ax.set_title("objective on the training maps")
+    weights = np.array([h["mean_weights"] for h in history]) * np.asarray(FEATURE_SCALES)
+    for k, name in enumerate(features):
+        aw.plot(gens, weights[:, k], "o-", ms=3, label=name)
+    aw.set_xlabel("generation")
+    aw.set_title("mean weight x feature scale")
+    aw.legend(fontsize=7, ncol=2)
+    fig.suptitle(f"{Path(model_path).name}: {len(history)} generations")
+    fig.tight_layout()
+    Path(out).parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out, dpi=100)
+    plt.close(fig)
+    return [
+        {k: h[k] for k in ("best_objective_m", "mean_objective_m", "population_median_m")}
+        for h in history
+    ]
+
+
 def render_world(world_yaml: Path, out: Path, scale: int = 2) -> None:
     """A world's ground truth with its start poses (green circles)."""
     from explore import _core

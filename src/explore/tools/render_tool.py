@@ -4,6 +4,8 @@
     render curves RUN_DIR --out curves.png      return, rho and loss against decisions
                                                 (thesis figures 4.13-4.14), and a table of
                                                 their means per --window episodes
+    render search MODEL.json --out search.png   a policy_search model's learning curve:
+                                                objective and mean weights per generation
     render episode WORLD --policy frontier --gif ep.gif [--png final.png]
            [--checkpoint CKPT --policy d3qn --qmap q.png] [--seed S] [--step_limit N]
                                                 one episode on the core backend: an animated
@@ -38,6 +40,9 @@ def main(argv: list[str] | None = None) -> int:
     c.add_argument("run_dir", type=Path)
     c.add_argument("--out", type=Path, required=True)
     c.add_argument("--window", type=int, default=100, help="episodes per mean")
+    s = sub.add_parser("search")
+    s.add_argument("model", type=Path, help="a policy_search model file")
+    s.add_argument("--out", type=Path, required=True)
     e = sub.add_parser("episode")
     e.add_argument("world")
     e.add_argument(
@@ -59,6 +64,14 @@ def main(argv: list[str] | None = None) -> int:
             render.render_world(config.resolve_world(args.world), args.out)
         elif args.what == "episode":
             return _episode(args)
+        elif args.what == "search":
+            rows = render.search_curves(args.model, args.out)
+            print("| generation | best [m] | mean [m] | median [m] |\n|---|---|---|---|")
+            for i, r in enumerate(rows):
+                print(
+                    f"| {i} | {r['best_objective_m']:.0f} | {r['mean_objective_m']:.0f} |"
+                    f" {r['population_median_m']:.0f} |"
+                )
         else:
             bins = render.training_curves(args.run_dir, args.out, args.window)
             print("| episodes | mean return | mean rho | mean loss |\n|---|---|---|---|")

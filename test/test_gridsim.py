@@ -46,6 +46,20 @@ def test_scan_sees_its_room_and_not_behind_the_wall(tmp_path):
     assert sim.rho() == 1.0  # the closed room is not reachable, so not counted
 
 
+def test_no_ray_slips_through_a_diagonal_wall(tmp_path):
+    # 8 x 8 m at the model's 0.2 m, cut by a wall of cells touching only at their corners.
+    n = 40
+    occ = np.eye(n, dtype=bool)
+    occ[0, :] = occ[-1, :] = occ[:, 0] = occ[:, -1] = True
+    image = np.where(np.flipud(occ), OCCUPIED_PIXEL, FREE_PIXEL).astype(np.uint8)
+    world = write_world(tmp_path, "diagonal", image, 0.2, (0.0, 0.0), [(6.0, 2.0, 0.0)])
+    sim = GridExploration(world, GridSimOptions(resolution_m=0.2))
+    rows, cols = np.indices(occ.shape)
+    assert (sim.known[rows > cols] == UNKNOWN).all()  # nothing beyond the wall
+    assert (sim.known[np.eye(n, dtype=bool)] != FREE).all()
+    assert np.count_nonzero(sim.known[(rows < cols) & ~occ] == FREE) > 500  # its own side
+
+
 def test_resolution_must_be_a_multiple_of_the_worlds(tmp_path):
     with pytest.raises(ValueError, match="whole multiple"):
         GridExploration(two_rooms(tmp_path, door=True), GridSimOptions(resolution_m=0.25))

@@ -139,10 +139,29 @@ class GridExploration:
 
     def sense(self) -> None:
         """One 360-degree scan from the robot's cell: cells up to the first obstacle on each ray
-        become free, the obstacle occupied; the edge of the world stops a ray."""
+        become free, the obstacle occupied; the edge of the world stops a ray. Every cell a ray
+        crosses counts: where two samples (half a cell apart) differ in both row and column,
+        the cell the ray passes between them is taken too, so no ray slips through a diagonal
+        wall."""
         h, w = self.free.shape
-        ys = np.floor(self.cell[0] + 0.5 + self._ray_dy).astype(np.int64)
-        xs = np.floor(self.cell[1] + 0.5 + self._ray_dx).astype(np.int64)
+        fy = self.cell[0] + 0.5 + self._ray_dy
+        fx = self.cell[1] + 0.5 + self._ray_dx
+        ys, xs = np.floor(fy).astype(np.int64), np.floor(fx).astype(np.int64)
+        # The cell between consecutive samples (Amanatides and Woo): the ray leaves the first
+        # across the row or the column boundary, whichever it reaches first.
+        py, px = np.roll(ys, 1, axis=1), np.roll(xs, 1, axis=1)
+        pfy, pfx = np.roll(fy, 1, axis=1), np.roll(fx, 1, axis=1)
+        py[:, 0], px[:, 0], pfy[:, 0], pfx[:, 0] = ys[:, 0], xs[:, 0], fy[:, 0], fx[:, 0]
+        diagonal = (ys != py) & (xs != px)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            ty = (np.maximum(ys, py) - pfy) / (fy - pfy)
+            tx = (np.maximum(xs, px) - pfx) / (fx - pfx)
+        column_first = tx < ty
+        my = np.where(diagonal & column_first, py, ys)
+        mx = np.where(diagonal & ~column_first, px, xs)
+        # Interleaved: the cell between samples k - 1 and k, then sample k's.
+        ys = np.stack([my, ys], axis=2).reshape(ys.shape[0], -1)
+        xs = np.stack([mx, xs], axis=2).reshape(xs.shape[0], -1)
         inside = (ys >= 0) & (ys < h) & (xs >= 0) & (xs < w)
         ys, xs = np.clip(ys, 0, h - 1), np.clip(xs, 0, w - 1)
         blocked = ~self.free[ys, xs] | ~inside

@@ -210,9 +210,13 @@ def test_resume_refuses_another_environment(tmp_path) -> None:
         make_run(tmp_path, steps=4, resume=True, environment=other)
     # The refusal leaves the record as it was: the same environment still resumes.
     assert make_run(tmp_path, steps=4, resume=True, environment=env).agent.steps == 2
-    # Runs recorded before environments were (and hosts that record none) are not checked.
+    # A host that records none (the ROS node) resumes, and the record stays for the next one.
     make_run(tmp_path, steps=4, resume=True).run()
-    assert make_run(tmp_path, steps=6, resume=True, environment=other).agent.steps == 4
+    with pytest.raises(CheckpointError, match="detour_factor"):
+        make_run(tmp_path, steps=6, resume=True, environment=other)
+    # Fields the code gained since are not differences.
+    newer = env | {"options": {"nav": {"detour_factor": 0.0, "added_since_m": 1.0}}}
+    assert make_run(tmp_path, steps=6, resume=True, environment=newer).agent.steps == 4
 
 
 def test_eval_mode_does_not_learn_or_write_checkpoints(tmp_path) -> None:

@@ -86,15 +86,16 @@ def assign_fields(target: Any, values: dict[str, Any], where: str) -> None:
 
 
 def option_fields(source: Any) -> dict[str, Any]:
-    """The fields of a bound option struct as plain values, nested structs as mappings: what
-    assign_fields reads, so a run can record the options it was built with."""
+    """The fields of a bound option struct as plain JSON values, nested structs as mappings,
+    anything else (an enum) as its str(): a record of the options a run was built with, for
+    comparing, not for assign_fields to read back."""
 
     def plain(value: Any) -> Any:
         if isinstance(value, (bool, int, float, str)):
             return value
         if isinstance(value, (list, tuple)):
             return [plain(v) for v in value]
-        # A bound struct (an enum converts to int and is kept by name instead).
+        # A nested struct; an enum is bound in the same module but converts to int.
         if type(value).__module__.startswith("explore._core") and not hasattr(value, "__int__"):
             return option_fields(value)
         return str(value)

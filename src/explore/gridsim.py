@@ -104,7 +104,9 @@ class GridExploration:
         self.trajectory: list[tuple[float, float]] = []  # scan positions of the last goal [m]
         self.decisions = 0
         angles = np.linspace(0.0, 2.0 * np.pi, self.o.num_beams, endpoint=False)
-        steps = np.arange(0.0, self.o.lidar_range_m / self.o.resolution_m, 0.5)  # half a cell
+        # Half a cell apart: consecutive samples then differ by at most one row and one
+        # column, which sense() relies on to find the cell a ray crosses between them.
+        steps = np.arange(0.0, self.o.lidar_range_m / self.o.resolution_m, 0.5)
         self._ray_dy = np.sin(angles)[:, None] * steps[None, :]
         self._ray_dx = np.cos(angles)[:, None] * steps[None, :]
         self._planner = _core.AStarPlanner(_core.AStarOptions())

@@ -230,27 +230,30 @@ def search_curves(model_path: Path, out: Path) -> list[dict[str, float]]:
 
     from explore.tools.policy_search import FEATURE_SCALES
 
+    keys = ("best_objective_m", "mean_objective_m", "population_median_m")
     try:
         model = json.loads(Path(model_path).read_text())
-        history, features = model["search"]["history"], model["features"]
+        history, features = model["search"]["history"], list(model["features"])
+        objectives = {k: [float(h[k]) for h in history] for k in keys}
+        weights = np.array([h["mean_weights"] for h in history], float)
     except (OSError, ValueError, KeyError, TypeError) as e:
         raise ValueError(f"{model_path}: not a policy_search model ({e})") from e
     if not history:
         raise ValueError(f"{model_path}: no generation searched yet")
+    if weights.shape[1] != len(features) or len(features) != len(FEATURE_SCALES):
+        raise ValueError(
+            f"{model_path}: {len(features)} features, this search has {len(FEATURE_SCALES)}"
+        )
     gens = np.arange(len(history))
     fig, (ax, aw) = plt.subplots(1, 2, figsize=(13, 4))
-    for key, label in (
-        ("best_objective_m", "best candidate"),
-        ("mean_objective_m", "mean"),
-        ("population_median_m", "population median"),
-    ):
-        ax.plot(gens, [h[key] for h in history], "o-", ms=3, label=label)
-    ax.axhline(history[0]["mean_objective_m"], color="gray", ls="--", label="start weights")
+    for key, label in zip(keys, ("best candidate", "mean", "population median"), strict=True):
+        ax.plot(gens, objectives[key], "o-", ms=3, label=label)
+    ax.axhline(objectives["mean_objective_m"][0], color="gray", ls="--", label="start weights")
     ax.set_xlabel("generation")
     ax.set_ylabel("objective: total path [m]")
     ax.legend()
     ax.set_title("objective on the training maps")
-    weights = np.array([h["mean_weights"] for h in history]) * np.asarray(FEATURE_SCALES)
+    weights = weights * np.asarray(FEATURE_SCALES)
     for k, name in enumerate(features):
         aw.plot(gens, weights[:, k], "o-", ms=3, label=name)
     aw.set_xlabel("generation")
@@ -261,10 +264,7 @@ def search_curves(model_path: Path, out: Path) -> list[dict[str, float]]:
     Path(out).parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(out, dpi=100)
     plt.close(fig)
-    return [
-        {k: h[k] for k in ("best_objective_m", "mean_objective_m", "population_median_m")}
-        for h in history
-    ]
+    return [{k: objectives[k][g] for k in keys} for g in range(len(history))]
 
 
 def render_world(world_yaml: Path, out: Path, scale: int = 2) -> None:

@@ -42,11 +42,11 @@ from explore.decision import (
     CheckpointError,
     D3QNAgent,
     StepResult,
+    differences,
     load_checkpoint,
     save_checkpoint,
     state_shape,
 )
-from explore.decision.checkpoint import differences
 from explore.deploy import CompletionOptions, MapCompletion
 from explore.exploration import Backend, Episode, n_actions
 from explore.map_io import save_map
@@ -170,16 +170,21 @@ class Run:
 
     def _check_environment(self) -> None:
         """A resumed run must learn in the environment it learnt in so far: the agent's
-        configuration is checked with the checkpoint, the backends' here (config.json)."""
+        configuration is checked with the checkpoint, the backends' here (config.json). A host
+        that records none keeps the run's record, so a later resume is still checked."""
         saved_path = self.run_dir / "config.json"
-        if not self.opt.environment or not saved_path.exists():
+        if not saved_path.exists():
             return
         try:
             saved = json.loads(saved_path.read_text())["run"].get("environment") or {}
-        except (ValueError, KeyError, TypeError) as e:
+        except (ValueError, KeyError, TypeError, AttributeError) as e:
             raise CheckpointError(f"{saved_path}: unreadable ({e})") from e
+        if not self.opt.environment:
+            self.opt.environment = saved
+            return
         current = json.loads(json.dumps(_plain(self.opt.environment)))
-        diffs = differences(saved, current) if saved else []
+        # Fields the code gained since the run was recorded are not differences of the run.
+        diffs = differences(saved, _restricted(current, saved)) if saved else []
         if diffs:
             raise CheckpointError(
                 f"{self.run_dir} was trained in another environment than this resume would"
@@ -430,6 +435,13 @@ def _progress_line(r: dict[str, Any], opt: RunOptions) -> str:
         f"steps {r['steps']:3d} return {r['return']:7.3f} rho {rho} S {r['path_cost']:6.2f} "
         f"eps {r['epsilon']:.3f} loss {loss} {r['outcome']:<16s} {r['wall_time_s']:6.1f} s"
     )
+
+
+def _restricted(current: Any, saved: Any) -> Any:
+    """current with only the mapping keys that saved has (recursively)."""
+    if isinstance(current, dict) and isinstance(saved, dict):
+        return {k: _restricted(v, saved[k]) for k, v in current.items() if k in saved}
+    return current
 
 
 def _plain(v: Any) -> Any:

@@ -32,6 +32,7 @@ from explore.decision.agent import D3QNAgent, double_dqn_target, linear_schedule
 from explore.decision.checkpoint import (
     CheckpointError,
     checkpoint_overrides,
+    differences,
     load_checkpoint,
     save_checkpoint,
     save_policy,
@@ -80,6 +81,7 @@ __all__ = [
     "save_checkpoint",
     "save_policy",
     "checkpoint_overrides",
+    "differences",
     "state_shape",
     "step_limit",
     "step_reward",

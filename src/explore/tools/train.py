@@ -26,6 +26,7 @@ import argparse
 import signal
 import subprocess
 import sys
+from dataclasses import asdict
 from pathlib import Path
 
 from explore import config
@@ -101,10 +102,12 @@ def run_core(args: argparse.Namespace) -> int:
     cfg = load_agent_config(args.agent_config, **overrides)
     worlds = config.resolve_worlds(args.world)
     env_options = config.load_env_options(nav_settings=args.nav_set)
+    recorded_options = config.option_fields(env_options)  # for a resume to compare
     if args.backend == "grid":
         from explore.gridsim import GridBackend, GridSimOptions
 
         grid = GridSimOptions.from_env_options(env_options)
+        recorded_options = asdict(grid)  # the grid model reads only these of the stack's
         start_mode = args.start_mode or ("random" if len(worlds) > 1 else "")
         backends = [
             GridBackend(worlds, grid, start_mode=start_mode, seed=args.seed + 1000 * i)
@@ -143,7 +146,7 @@ def run_core(args: argparse.Namespace) -> int:
             "backend": args.backend,
             "world": str(args.world),
             "start_mode": args.start_mode,
-            "options": config.option_fields(env_options),
+            "options": recorded_options,
         },
     )
     run = Run(options, cfg, backends)

@@ -149,11 +149,10 @@ class GridExploration:
         fy = self.cell[0] + 0.5 + self._ray_dy
         fx = self.cell[1] + 0.5 + self._ray_dx
         ys, xs = np.floor(fy).astype(np.int64), np.floor(fx).astype(np.int64)
+        # Each sample's predecessor on its ray; the first (the robot's cell) is its own.
+        py, px, pfy, pfx = (np.concatenate([a[:, :1], a[:, :-1]], axis=1) for a in (ys, xs, fy, fx))
         # The cell between consecutive samples (Amanatides and Woo): the ray leaves the first
         # across the row or the column boundary, whichever it reaches first.
-        py, px = np.roll(ys, 1, axis=1), np.roll(xs, 1, axis=1)
-        pfy, pfx = np.roll(fy, 1, axis=1), np.roll(fx, 1, axis=1)
-        py[:, 0], px[:, 0], pfy[:, 0], pfx[:, 0] = ys[:, 0], xs[:, 0], fy[:, 0], fx[:, 0]
         diagonal = (ys != py) & (xs != px)
         with np.errstate(divide="ignore", invalid="ignore"):
             ty = (np.maximum(ys, py) - pfy) / (fy - pfy)

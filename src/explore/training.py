@@ -75,8 +75,8 @@ class RunOptions:
     wall_time_s: float = 0.0  # stop (with a checkpoint) after this much wall time; 0 = none [s]
     return_to_start: bool = False  # deploy: drive back to the episode's start pose when done
     completion: CompletionOptions = field(default_factory=CompletionOptions)  # deploy
-    # What the host built its backends from (backend, worlds, start mode, the resolved
-    # simulator, SLAM and navigation options), as plain JSON values; recorded in config.json,
+    # What the host built its backends from (backend, worlds, start mode, the options it
+    # resolved), as plain JSON values; recorded in config.json,
     # and a resume refuses a run recorded with different ones. Empty: not recorded or checked.
     environment: dict[str, Any] = field(default_factory=dict)
 

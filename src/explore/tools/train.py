@@ -16,7 +16,8 @@ train.launch` with the same arguments. Both write run_dir/episodes.jsonl, checkp
 (explore.training), and a checkpoint of one backend loads on the other. Interrupt with Ctrl-C:
 the checkpoint is saved, and --resume continues it. A resume must match the run's agent
 configuration (the checkpoint) and, on the core and grid backends, the backend, --world,
---start_mode and the resolved simulator, SLAM and navigation options (run_dir/config.json):
+--start_mode and the resolved options (run_dir/config.json; the core: simulator, SLAM and
+navigation, the grid model: its own):
 other --set or --nav_set values, or an edited config file, are refused, naming the differences.
 """
 

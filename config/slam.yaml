@@ -29,6 +29,13 @@ link_near_chains: true            # Karto's near chains: link to earlier chains 
 link_max_distance_m: 1.5          # search radius for near chains [m]
 link_min_response: 0.6            # accept a near-chain match above this response [0-1]
 link_min_chain_size: 5            # shortest near chain that is matched [keyframes]
+# A near-chain link that moves its keyframe more than this optimises the graph, as a loop does.
+# Karto optimises on loops only: the links' corrections wait, the links tighten the graph's
+# uncertainty, and the consistency gate below then refuses the true loops that would apply them,
+# so in the maze the drift grew to 0.85 m. `slam_eval --world maze` (6 x 40 random decisions):
+# mean pose error 0.052 -> 0.029 m, worst 0.39 -> 0.25 m; complex and office unchanged; the
+# logs: Intel 0.0189 -> 0.0185 m, FR079 and MIT unchanged. 0 = never (Karto).
+link_optimize_min_correction_m: 0.05  # [m] [0, inf)
 link_max_chains: 2                # near chains matched per keyframe, nearest first; 0 = all (Karto); in a much-crossed area a keyframe has several, each a map build and a match [-]
 
 close_loops: true

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import math
 from pathlib import Path
 
@@ -129,3 +130,18 @@ def test_slam_beats_odometry_on_the_first_scans() -> None:
     assert slam["relations_scored"] == len(rel)
     assert slam["trans_mean_m"] < 0.04
     assert slam["trans_mean_m"] < 0.7 * odom["trans_mean_m"]
+
+
+def test_world_mode_scores_the_slam_against_ground_truth(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "simple.json"
+    args = ["--world", "simple", "--runs", "1", "--decisions", "3", "--seed", "1", "--quiet"]
+    assert se.main([*args, "--json", str(out)]) == 0
+    result = json.loads(out.read_text())
+    assert len(result["error_max_per_run_m"]) == 1
+    # The simple world's SLAM holds the pose to centimetres.
+    assert 0.0 <= result["error_mean_m"] <= result["error_max_m"] < 0.1
+    assert result["keyframes"] > 0
+    assert "SLAM pose error over 1 x 3 decisions" in capsys.readouterr().out
+    assert se.main(["--world", str(tmp_path / "missing.yaml"), "--runs", "1"]) == 2

@@ -144,6 +144,7 @@ void BindSlam(py::module_& m) {
       .def_readwrite("link_min_response", &SlamOptions::link_min_response)
       .def_readwrite("link_min_chain_size", &SlamOptions::link_min_chain_size)
       .def_readwrite("link_max_chains", &SlamOptions::link_max_chains)
+      .def_readwrite("link_optimize_min_correction_m", &SlamOptions::link_optimize_min_correction_m)
       .def_readwrite("close_loops", &SlamOptions::close_loops)
       .def_readwrite("loop_search_max_distance_m", &SlamOptions::loop_search_max_distance_m)
       .def_readwrite("loop_min_chain_size", &SlamOptions::loop_min_chain_size)

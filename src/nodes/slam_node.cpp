@@ -96,6 +96,7 @@ slam::SlamOptions ReadSlamOptions(ParamReader& r) {
   EXPLORE_READ(r, "", o, link_min_response);
   EXPLORE_READ(r, "", o, link_min_chain_size);
   EXPLORE_READ(r, "", o, link_max_chains);
+  EXPLORE_READ(r, "", o, link_optimize_min_correction_m);
   EXPLORE_READ(r, "", o, close_loops);
   EXPLORE_READ(r, "", o, loop_search_max_distance_m);
   EXPLORE_READ(r, "", o, loop_min_chain_size);

@@ -128,16 +128,17 @@ bool Slam::AddScan(const LaserScan& scan, const Pose2& odom_pose) {
       ScopedTimer timer(&stats_.sequential_s);
       AddSequentialEdge(id, prediction);
     }
+    bool corrected = false;
     if (options_.link_near_chains) {
       ScopedTimer timer(&stats_.near_chain_s);
-      LinkNearChains(id);
+      corrected = LinkNearChains(id);
     }
     bool closed = false;
     if (options_.close_loops) {
       ScopedTimer timer(&stats_.loop_s);
       closed = CloseLoops(id);
     }
-    if (closed) {
+    if (closed || corrected) {
       ScopedTimer timer(&stats_.optimize_s);
       graph_.Optimize();
       ++stats_.optimizations;
@@ -281,7 +282,7 @@ std::vector<char> Slam::NearLinkedNodes(int id, double max_distance_m) const {
   return seen;
 }
 
-void Slam::LinkNearChains(int id) {
+bool Slam::LinkNearChains(int id) {
   const Pose2 pose = graph_.pose(id);
   const double d_max = options_.link_max_distance_m;
   const std::vector<char> near = NearLinkedNodes(id, d_max);
@@ -317,6 +318,7 @@ void Slam::LinkNearChains(int id) {
                      [](const auto& a, const auto& b) { return a.first < b.first; });
     chains.resize(options_.link_max_chains);
   }
+  bool corrected = false;
   for (const auto& entry : chains) {
     const std::vector<int>& chain = entry.second;
     ++stats_.near_chain_attempts;
@@ -328,7 +330,10 @@ void Slam::LinkNearChains(int id) {
     if (m.response < options_.link_min_response) continue;
     AddMatchEdge(ClosestNode(chain, m.pose), id, m.pose, m.covariance, EdgeType::kNearChain);
     ++stats_.near_chain_links;
+    corrected = corrected || (options_.link_optimize_min_correction_m > 0.0 &&
+                              Distance(m.pose, pose) > options_.link_optimize_min_correction_m);
   }
+  return corrected;
 }
 
 bool Slam::CloseLoops(int id) {

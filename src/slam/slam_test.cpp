@@ -259,12 +259,8 @@ std::vector<Pose2> RingPath(double step_m, double laps) {
   return path;
 }
 
-TEST(Slam, ClosesALoopWithInjectedDrift) {
-  const auto world = RingWorld();
-  std::mt19937 rng(7);
-  const std::vector<Pose2> path = RingPath(0.05, 1.3);
-  Slam slam;
-  // Odometry: 3% too long and 4 degrees of heading error per metre travelled.
+// Odometry along a path: 3% too long and 4 degrees of heading error per metre travelled.
+std::vector<Pose2> DriftingOdometry(const std::vector<Pose2>& path) {
   Pose2 odom = path.front();
   std::vector<Pose2> odoms{odom};
   for (size_t i = 1; i < path.size(); ++i) {
@@ -276,21 +272,39 @@ TEST(Slam, ClosesALoopWithInjectedDrift) {
     odom = Compose(odom, d);
     odoms.push_back(odom);
   }
+  return odoms;
+}
+
+// Each keyframe's position error against the truth [m], after aligning the first keyframe (the
+// map frame starts at odom). Scans were taken every 0.1 s along path, with odometry odoms.
+std::vector<double> KeyframeErrors(const Slam& slam, const std::vector<Pose2>& path,
+                                   const std::vector<Pose2>& odoms) {
+  const std::vector<Pose2> poses = slam.KeyframePoses();
+  std::vector<double> errors;
+  for (size_t k = 0; k < poses.size(); ++k) {
+    const size_t i = static_cast<size_t>(std::lround(slam.keyframes()[k].stamp_s / 0.1));
+    const Pose2 est = Compose(Compose(path.front(), Between(odoms.front(), poses[0])),
+                              Between(poses[0], poses[k]));
+    errors.push_back(std::hypot(est.x - path[i].x, est.y - path[i].y));
+  }
+  return errors;
+}
+
+TEST(Slam, ClosesALoopWithInjectedDrift) {
+  const auto world = RingWorld();
+  std::mt19937 rng(7);
+  const std::vector<Pose2> path = RingPath(0.05, 1.3);
+  Slam slam;
+  const std::vector<Pose2> odoms = DriftingOdometry(path);
   for (size_t i = 0; i < path.size(); ++i) {
     slam.AddScan(Scan(world, path[i], 0.1 * i, &rng), odoms[i]);
   }
   EXPECT_GE(slam.stats().loop_closures, 1);
   EXPECT_GT(std::hypot(odoms.back().x - path.back().x, odoms.back().y - path.back().y), 0.5);
-  // Keyframe poses against the truth, after aligning the first (the map frame starts at odom).
-  const std::vector<Pose2> poses = slam.KeyframePoses();
   double sq = 0.0;
-  for (size_t k = 0; k < poses.size(); ++k) {
-    const size_t i = static_cast<size_t>(std::lround(slam.keyframes()[k].stamp_s / 0.1));
-    const Pose2 est = Compose(Compose(path.front(), Between(odoms.front(), poses[0])),
-                              Between(poses[0], poses[k]));
-    sq += std::pow(est.x - path[i].x, 2) + std::pow(est.y - path[i].y, 2);
-  }
-  EXPECT_LT(std::sqrt(sq / poses.size()), 0.05);  // ATE RMSE under 5 cm
+  const std::vector<double> errors = KeyframeErrors(slam, path, odoms);
+  for (double e : errors) sq += e * e;
+  EXPECT_LT(std::sqrt(sq / errors.size()), 0.05);  // ATE RMSE under 5 cm
 
   // The map agrees with the world on at least 95% of the observed cells.
   const grid::GridMap map = slam.BuildMap(0.05);
@@ -473,6 +487,45 @@ TEST(Slam, MatchesAtMostLinkMaxChainsNearChainsPerKeyframe) {
   EXPECT_GE(*std::max_element(all.begin(), all.end()), 2);  // the test has keyframes to cap
   const std::vector<int> capped = NearChainEdgesPerKeyframe(1);
   EXPECT_EQ(*std::max_element(capped.begin(), capped.end()), 1);
+}
+
+
+// Three laps of the ring with drifting odometry and a 2.5 m laser: along the corridors the scans
+// see only the side walls, so matching leaves part of the odometry's 3% excess, and the later
+// laps meet the first lap's keyframes as near chains. Returns the largest keyframe error
+// against the truth (the map frame aligned at the first keyframe).
+double MaxErrorOverLapsWithShortLaser(double link_optimize_min_correction_m, SlamStats* stats) {
+  const auto world = RingWorld();
+  std::mt19937 rng(11);
+  const std::vector<Pose2> path = RingPath(0.05, 3.0);
+  SlamOptions o;
+  o.link_optimize_min_correction_m = link_optimize_min_correction_m;
+  Slam slam(o);
+  const std::vector<Pose2> odoms = DriftingOdometry(path);
+  for (size_t i = 0; i < path.size(); ++i) {
+    LaserScan s = Scan(world, path[i], 0.1 * i, &rng);
+    for (float& r : s.ranges_m) {
+      if (r > 2.5f) r = std::numeric_limits<float>::infinity();
+    }
+    slam.AddScan(s, odoms[i]);
+  }
+  *stats = slam.stats();
+  const std::vector<double> errors = KeyframeErrors(slam, path, odoms);
+  return *std::max_element(errors.begin(), errors.end());
+}
+
+TEST(Slam, NearChainCorrectionsOptimiseTheGraph) {
+  // Karto's rule: near-chain links wait for a loop to be optimised; one loop closes, and the
+  // drift the links measure stays in the estimate (0.29 m).
+  SlamStats karto, ours;
+  const double karto_error = MaxErrorOverLapsWithShortLaser(0.0, &karto);
+  EXPECT_EQ(karto.optimizations, karto.loop_closures);
+  EXPECT_GT(karto_error, 0.2);
+  // A link that moves its keyframe more than 5 cm optimises at once (0.09 m).
+  const double error = MaxErrorOverLapsWithShortLaser(0.05, &ours);
+  EXPECT_GT(ours.optimizations, ours.loop_closures);
+  EXPECT_LT(error, 0.5 * karto_error);
+  EXPECT_LT(error, 0.12);
 }
 
 TEST(Slam, Deterministic) {

@@ -77,6 +77,11 @@ struct SlamOptions {
   /// average in the simulated office), each a map build and a match, for constraints the
   /// nearest few already give.
   int link_max_chains = 0;
+  /// A near-chain link whose match moves the keyframe more than this from its estimate
+  /// (metres) optimises the graph, as a loop closure does. Karto optimises on loops only, so
+  /// such a correction waits; meanwhile the graph's uncertainty, tightened by the link, gates
+  /// out the true loops that would apply it, and the drift grows. 0: never (Karto).
+  double link_optimize_min_correction_m = 0.0;
 
   /// Loop closure: chains of at least loop_min_chain_size keyframes within
   /// loop_search_max_distance_m (metres) that the graph does not already connect nearby.
@@ -180,7 +185,8 @@ class Slam {
   /// The running buffer's grid after keyframe id: extended by id, or built again.
   void UpdateLocalMap(int id);
   void FinishScan(const Pose2& pose, const Pose2& odom_pose);
-  void LinkNearChains(int id);
+  /// Returns whether a link moved the keyframe more than link_optimize_min_correction_m.
+  bool LinkNearChains(int id);
   bool CloseLoops(int id);
   /// Keyframes reachable from id through graph edges without leaving max_distance_m of it.
   std::vector<char> NearLinkedNodes(int id, double max_distance_m) const;

@@ -2,6 +2,7 @@
 
     slam_eval --bag FILE.bag --relations FILE.relations --json out.json [--png map.png]
     slam_eval --clf FILE.clf --relations FILE.relations --json out.json
+    slam_eval --world maze --runs 6 --decisions 40 --seed 100 --json out.json
 
 Runs the SLAM core (explore._core.slam) offline as fast as it can, gives a pose for every scan
 stamp (keyframes from the optimised graph, other scans through odometry from the nearest
@@ -14,6 +15,13 @@ file for every log and the simulator.
 The relations compare laser poses by default (--relations-frame): the Freiburg relations were
 made from CARMEN's corrected laser poses, and on FR079 (laser 4 cm ahead of base_link) scoring
 base_link poses instead adds about 2 cm, mostly on relations where the robot turned around.
+
+--world drives the in-process backend (simulator, SLAM and navigator, config/*.yaml with the
+SLAM's from --config) instead: each run from a random start (simulator seed S + run) to
+uniformly random valid goals, restarting episodes as they end, and scores the SLAM's pose
+against the simulator's ground truth after every decision, the map frame aligned with the
+world at each episode's start. Drift there shows what the logs' relations average away: the
+maze's repeated corridors once let it grow to 0.85 m between loop closures.
 
 Beam geometry: by default the CARMEN one (first beam at -90 degrees, 1 degree spacing for up to
 181 beams, 0.5 degrees above), which is how these logs were recorded; --beam-geometry bag keeps
@@ -404,6 +412,10 @@ def build_parser() -> argparse.ArgumentParser:
     src = p.add_mutually_exclusive_group(required=True)
     src.add_argument("--bag", type=Path, help="ROS 1 bag with /scan, /odom (and /tf_static)")
     src.add_argument("--clf", type=Path, help="CARMEN log with FLASER lines")
+    src.add_argument("--world", help="a world: drive the in-process backend instead of a log")
+    p.add_argument("--runs", type=int, default=6, help="--world: runs from random starts")
+    p.add_argument("--decisions", type=int, default=40, help="--world: decisions per run")
+    p.add_argument("--seed", type=int, default=100, help="--world: simulator seed of run 0")
     p.add_argument("--relations", type=Path, help="ground-truth relations file")
     p.add_argument("--json", type=Path, help="write the figures here")
     p.add_argument("--png", type=Path, help="save the final occupancy map here")
@@ -434,8 +446,94 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+def simulated_pose_errors(
+    world: str, slam_options: Any, runs: int, decisions: int, seed: int, quiet: bool = True
+) -> dict[str, Any]:
+    """SLAM pose error [m] after each of `decisions` random valid decisions in `runs` runs on
+    the in-process backend (module docstring). Returns the errors per run and the SLAM's counters
+    summed over the runs."""
+    from explore.decision import load_agent_config
+    from explore.env import CoreBackend
+    from explore.exploration import Episode
+    from explore.policies import RandomValidPolicy
+
+    options = config.load_env_options()
+    options.slam = slam_options
+    counters = ("keyframes", "loop_closures", "loop_rejections", "near_chain_links")
+    totals = dict.fromkeys(counters + ("optimizations",), 0)
+    per_run: list[list[float]] = []
+    t0 = time.perf_counter()
+    for r in range(runs):
+        backend = CoreBackend(world, start_mode="random", seed=seed + r, options=options)
+        episode = Episode(load_agent_config(), backend)
+        policy = RandomValidPolicy(seed + r)
+        env = backend.env
+        episode.start()
+        start_map, start_truth = env.pose, env.ground_truth
+        errors: list[float] = []
+        for k in range(decisions):
+            goal = policy.goal(episode)
+            _, result, _ = episode.step(0) if goal is None else episode.step_to(goal)
+            # Where the SLAM should believe the robot: the true motion since the episode's
+            # start applied to its start pose in the map frame.
+            truth = env.ground_truth
+            motion = between(
+                np.array([start_truth.x, start_truth.y, start_truth.yaw]),
+                np.array([truth.x, truth.y, truth.yaw]),
+            )
+            expected = compose(np.array([start_map.x, start_map.y, start_map.yaw]), motion)[0]
+            errors.append(math.hypot(env.pose.x - expected[0], env.pose.y - expected[1]))
+            ended = result.terminated or result.truncated or k == decisions - 1
+            if ended:  # the SLAM's counters restart with each episode
+                for c in totals:
+                    totals[c] += getattr(env.slam_stats, c)
+            if ended and k < decisions - 1:
+                episode.start()
+                start_map, start_truth = env.pose, env.ground_truth
+        per_run.append(errors)
+        if not quiet:
+            print(f"run {r}: mean {np.mean(errors):.3f} m, max {max(errors):.3f} m", flush=True)
+    every = np.concatenate([np.asarray(e) for e in per_run])
+    return {
+        "world": world,
+        "runs": runs,
+        "decisions": decisions,
+        "seed": seed,
+        "error_mean_m": float(every.mean()),
+        "error_p95_m": float(np.percentile(every, 95)),
+        "error_max_m": float(every.max()),
+        "error_max_per_run_m": [max(e) for e in per_run],
+        "wall_s": time.perf_counter() - t0,
+        **totals,
+    }
+
+
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
+    if args.world:
+        try:
+            result = simulated_pose_errors(
+                args.world,
+                load_slam_options(args.config),
+                args.runs,
+                args.decisions,
+                args.seed,
+                quiet=args.quiet,
+            )
+        except (OSError, ValueError, RuntimeError) as e:
+            print(f"slam_eval: {e}", file=sys.stderr)
+            return 2
+        print(
+            f"{args.world}: SLAM pose error over {args.runs} x {args.decisions} decisions: mean "
+            f"{result['error_mean_m']:.3f} m, p95 {result['error_p95_m']:.3f} m, max per run "
+            + " ".join(f"{e:.2f}" for e in result["error_max_per_run_m"])
+            + f" m; {result['loop_closures']} loops, {result['loop_rejections']} refused,"
+            f" {result['optimizations']} optimisations, wall {result['wall_s']:.0f} s"
+        )
+        if args.json:
+            args.json.write_text(json.dumps(result, indent=2) + "\n")
+            print(f"figures written to {args.json}")
+        return 0
     try:
         options = load_slam_options(args.config)
         relations = read_relations(args.relations) if args.relations else None

@@ -20,13 +20,6 @@ scan_buffer_slack_keyframes: 10   # its grid is extended per keyframe, built aga
 scan_buffer_margin_m: 2.0         # the grid reaches this far past the buffer's points, room for new keyframes [m]
 track_scans: true                 # match every non-keyframe scan on the running buffer (laser odometry)
 min_tracking_response: 0.3        # tracking matches below this fall back to odometry [0-1]
-# A non-keyframe scan whose odometry moved less than both of these since the last matched scan
-# keeps the odometry's pose unmatched: a standing robot has nothing to track, and its tracking
-# only jittered with the scan noise (slam_eval --world, 6 x 40 decisions, seeds 200 / 100, mean
-# error, matching every scan -> these: maze 0.029 -> 0.021 / 0.036 -> 0.027 m, office 0.026 ->
-# 0.022 m, complex 0.017 -> 0.016 / 0.016 -> 0.017 m). 0 = match every scan.
-tracking_min_motion_m: 0.001      # [m] [0, inf)
-tracking_min_motion_rad: 0.001    # [rad] [0, inf)
 min_sequential_response: 0.1      # keyframe matches below this fall back to odometry [0-1]
 sequential_narrow_first: true     # match a keyframe in the tracking window first; the wide window only when that is weak (< min_tracking_response) or at its edge
 odometry_translation_stddev_m: 0.1   # covariance of such an odometry edge, translation [m]

@@ -87,8 +87,6 @@ slam::SlamOptions ReadSlamOptions(ParamReader& r) {
   EXPLORE_READ(r, "", o, scan_buffer_margin_m);
   EXPLORE_READ(r, "", o, track_scans);
   EXPLORE_READ(r, "", o, min_tracking_response);
-  EXPLORE_READ(r, "", o, tracking_min_motion_m);
-  EXPLORE_READ(r, "", o, tracking_min_motion_rad);
   EXPLORE_READ(r, "", o, min_sequential_response);
   EXPLORE_READ(r, "", o, sequential_narrow_first);
   EXPLORE_READ(r, "", o, odometry_translation_stddev_m);

@@ -75,7 +75,6 @@ void Slam::Reset() {
   current_pose_ = Pose2{};
   last_odom_ = Pose2{};
   has_last_odom_ = false;
-  last_matched_odom_ = Pose2{};
   last_reference_ = ScanReference{};
   stats_ = SlamStats{};
   occupancy_.Reset();
@@ -100,26 +99,19 @@ bool Slam::AddScan(const LaserScan& scan, const Pose2& odom_pose) {
   const Pose2 prediction = has_last_odom_
                                ? Compose(current_pose_, Between(last_odom_, odom_pose))
                                : Compose(map_to_odom_, odom_pose);
-  const bool keyframe = selector_.IsKeyframe(odom_pose);
-  if (!keyframe && has_last_odom_ && Stationary(odom_pose)) {
-    ++stats_.stationary_scans;
-    FinishScan(prediction, odom_pose);
-    return false;
-  }
   PointScan points = PreprocessScan(scan, options_.sensor_pose, options_.scan);
   if (static_cast<int>(points.points_m.size()) < options_.min_scan_points) {
     ++stats_.skipped_scans;
     FinishScan(prediction, odom_pose);
     return false;
   }
-  if (!keyframe) {
+  if (!selector_.IsKeyframe(odom_pose)) {
     Pose2 pose = prediction;
     if (options_.track_scans && !local_map_.empty()) {
       ScopedTimer timer(&stats_.tracking_s);
       const MatchResult m = tracking_matcher_.Match(local_map_, points.points_m, prediction, true,
                                                     Covariance::kSkip);
       ++stats_.tracked_scans;
-      last_matched_odom_ = odom_pose;
       if (m.response >= options_.min_tracking_response) {
         pose = m.pose;
       } else {
@@ -154,7 +146,6 @@ bool Slam::AddScan(const LaserScan& scan, const Pose2& odom_pose) {
     }
   }
   selector_.Accept(odom_pose);
-  last_matched_odom_ = odom_pose;
   ++stats_.keyframes;
   {
     ScopedTimer timer(&stats_.local_map_s);
@@ -162,15 +153,6 @@ bool Slam::AddScan(const LaserScan& scan, const Pose2& odom_pose) {
   }
   FinishScan(graph_.pose(id), odom_pose);
   return true;
-}
-
-bool Slam::Stationary(const Pose2& odom_pose) const {
-  if (options_.tracking_min_motion_m <= 0.0 || options_.tracking_min_motion_rad <= 0.0) {
-    return false;
-  }
-  const Pose2 d = Between(last_matched_odom_, odom_pose);
-  return std::hypot(d.x, d.y) < options_.tracking_min_motion_m &&
-         std::abs(d.yaw) < options_.tracking_min_motion_rad;
 }
 
 void Slam::FinishScan(const Pose2& pose, const Pose2& odom_pose) {

@@ -451,40 +451,6 @@ TEST(Slam, StandingStillAddsNothing) {
   EXPECT_EQ(slam.graph().num_nodes(), 0);
 }
 
-TEST(Slam, AStandingRobotIsNotTracked) {
-  // With tracking_min_motion_*, scans whose odometry has not moved since the last matched scan
-  // keep the odometry's pose; motion accumulates from that scan, so a slow creep is matched.
-  const auto world = RingWorld();
-  std::mt19937 rng(7);
-  SlamOptions o;
-  o.tracking_min_motion_m = 0.001;
-  o.tracking_min_motion_rad = 0.001;
-  Slam slam(o);
-  Pose2 p{-3.75, -2.75, 0.0};
-  slam.AddScan(Scan(world, p, 0.0, &rng), p);
-  const Pose2 keyframe = slam.CurrentPose();
-  for (int i = 1; i <= 20; ++i) slam.AddScan(Scan(world, p, 0.125 * i, &rng), p);
-  EXPECT_EQ(slam.stats().stationary_scans, 20);
-  EXPECT_EQ(slam.stats().tracked_scans, 0);
-  EXPECT_EQ(slam.CurrentPose().x, keyframe.x);
-  EXPECT_EQ(slam.CurrentPose().y, keyframe.y);
-  EXPECT_EQ(slam.CurrentPose().yaw, keyframe.yaw);
-  // 0.4 mm per scan: the third scan is 1.2 mm from the keyframe's odometry.
-  for (int i = 1; i <= 3; ++i) {
-    p.x += 0.0004;
-    slam.AddScan(Scan(world, p, 2.5 + 0.125 * i, &rng), p);
-  }
-  EXPECT_EQ(slam.stats().stationary_scans, 22);
-  EXPECT_EQ(slam.stats().tracked_scans, 1);
-
-  // The default matches every scan.
-  Slam every;
-  const Pose2 q{-3.75, -2.75, 0.0};
-  for (int i = 0; i <= 20; ++i) every.AddScan(Scan(world, q, 0.125 * i, &rng), q);
-  EXPECT_EQ(every.stats().stationary_scans, 0);
-  EXPECT_EQ(every.stats().tracked_scans, 20);
-}
-
 TEST(Slam, EmptyAndNanScansAreSkipped) {
   Slam slam;
   LaserScan s;

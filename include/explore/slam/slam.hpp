@@ -53,11 +53,6 @@ struct SlamOptions {
   bool track_scans = true;
   /// Tracking matches below this response fall back to odometry.
   double min_tracking_response = 0.3;
-  /// A non-keyframe scan whose odometry moved less than both of these since the last matched
-  /// scan keeps the odometry's prediction unmatched: a robot that stands still has nothing to
-  /// track (0: match every scan). Metres and radians.
-  double tracking_min_motion_m = 0.0;
-  double tracking_min_motion_rad = 0.0;
   /// Sequential matches below this response fall back to odometry.
   double min_sequential_response = 0.1;
   /// Matches a keyframe in the tracking matcher's narrow window first and keeps that match when
@@ -130,7 +125,6 @@ struct SlamStats {
   int wide_sequential_matches = 0; ///< keyframes the narrow window did not settle
   int tracked_scans = 0;      ///< non-keyframe scans matched on the running buffer
   int tracking_fallbacks = 0; ///< tracking matches below min_tracking_response
-  int stationary_scans = 0;   ///< non-keyframe scans within tracking_min_motion_* (not matched)
   int near_chain_links = 0;
   int loop_closures = 0;
   int loop_attempts = 0;
@@ -191,8 +185,6 @@ class Slam {
   /// The running buffer's grid after keyframe id: extended by id, or built again.
   void UpdateLocalMap(int id);
   void FinishScan(const Pose2& pose, const Pose2& odom_pose);
-  /// Whether the odometry moved less than tracking_min_motion_* since the last matched scan.
-  bool Stationary(const Pose2& odom_pose) const;
   /// Returns whether a link moved the keyframe more than link_optimize_min_correction_m.
   bool LinkNearChains(int id);
   bool CloseLoops(int id);
@@ -222,7 +214,6 @@ class Slam {
   Pose2 current_pose_;
   Pose2 last_odom_;
   bool has_last_odom_ = false;
-  Pose2 last_matched_odom_;  // odometry of the latest keyframe or tracked scan
   ScanReference last_reference_;
   SlamStats stats_;
   // The map's kept log-odds: a cache, so BuildMap stays const.

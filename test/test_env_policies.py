@@ -222,9 +222,18 @@ def test_frontier_targets_narrowed_to_long_frontiers_and_known_cells() -> None:
     # The strip's frontier: 12 cells of 0.1 m (under it and beside its two ends).
     cfg.actions.frontier_min_size_m = 1.2
     assert targets() == {(x, 1.5) for x in xs}
-    cfg.actions.frontier_min_size_m = 1.25  # too short: no frontier target, every valid one
+    # Too short: no long frontier, so the targets near any frontier (the hall whose opening
+    # the map draws in pieces)...
+    cfg.actions.frontier_min_size_m = 1.25
     m = ep.obs.map
-    assert np.array_equal(ep.valid_mask(), ep.actions.valid_mask(m.grid, 0.1, m.origin_xy_m))
+    assert not ep.actions.frontier_mask(m.grid, 0.1, m.origin_xy_m).any()
+    assert targets() == {(x, 1.5) for x in xs}
+    # ... and with those spent, every valid one.
+    ep.spent[ep.valid_mask()] = True
+    assert np.array_equal(
+        ep.valid_mask(), ep.actions.valid_mask(m.grid, 0.1, m.origin_xy_m) & ~ep.spent
+    )
+    assert ep.valid_mask().any()
 
 
 def test_path_lengths_run_through_known_free_space_around_walls() -> None:

@@ -242,14 +242,20 @@ class Episode:
 
     def valid_mask(self) -> np.ndarray:
         """bool [n]: valid targets on the current map that are not spent; with
-        actions.frontier_targets_only, those next to a frontier if there are any."""
+        actions.frontier_targets_only, those next to a long frontier (frontier_min_size_m) if
+        there are any, else those next to any frontier, else all."""
         m = self.obs.map
         if not self.cfg.actions.frontier_targets_only:
             return self.actions.valid_mask(m.grid, m.resolution_m, m.origin_xy_m) & ~self.spent
-        valid, near = self.actions.target_masks(m.grid, m.resolution_m, m.origin_xy_m)
+        valid, near_long, near = self.actions.target_masks(m.grid, m.resolution_m, m.origin_xy_m)
         valid &= ~self.spent
-        targets = valid & near
-        return targets if targets.any() else valid
+        # Walls drawn with gaps leave short frontiers beside unknown space no robot enters, so
+        # long ones come first; but once none is left, a short one may still hide a room (an
+        # opening seen at a grazing angle), which every valid target would only find by luck.
+        for tier in (near_long, near):
+            if (valid & tier).any():
+                return valid & tier
+        return valid
 
     def acting_mask(self, valid_only: bool) -> np.ndarray:
         """bool [n]: what a greedy host lets an agent pick: valid targets only, or (for an agent

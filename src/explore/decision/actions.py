@@ -121,17 +121,21 @@ class ActionSpace:
 
     def target_masks(
         self, grid: np.ndarray, resolution_m: float, origin_xy_m: Sequence[float]
-    ) -> tuple[np.ndarray, np.ndarray]:
-        """(valid, near frontier), bool [n] each, from one pass over the grid: valid_mask, and
-        True where the target lies within frontier_radius_m of a frontier cell of the window
-        (eq. 3.10's rescue radius; all False without frontiers)."""
-        classes, near = self._classify(self.points, grid, resolution_m, origin_xy_m, True, True)
-        return classes == VALID, near
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(valid, near a long frontier, near a frontier), bool [n] each, from one pass over
+        the grid: valid_mask, and True where the target lies within frontier_radius_m of a
+        frontier cell of the window (eq. 3.10's rescue radius), of a cluster at least
+        frontier_min_size_m long for the first; with frontier_targets_known, known targets
+        only. All False without frontiers."""
+        classes, near_long, near = self._classify(
+            self.points, grid, resolution_m, origin_xy_m, True, True
+        )
+        return classes == VALID, near_long, near
 
     def frontier_mask(
         self, grid: np.ndarray, resolution_m: float, origin_xy_m: Sequence[float]
     ) -> np.ndarray:
-        """bool [n]: the near-frontier half of target_masks."""
+        """bool [n]: the targets near a long frontier of target_masks."""
         return self.target_masks(grid, resolution_m, origin_xy_m)[1]
 
     def _classify(
@@ -142,9 +146,10 @@ class ActionSpace:
         origin_xy_m: Sequence[float],
         within_window: bool,
         frontier_needed: bool,
-    ) -> tuple[np.ndarray, np.ndarray]:
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The classes of points (classify_points) and whether each lies within
-        frontier_radius_m of a frontier cell (all False unless frontier_needed)."""
+        frontier_radius_m of a frontier cell of a long cluster and of any (target_masks; all
+        False unless frontier_needed)."""
         a = self.cfg.actions
         thr = self.cfg.grid.occupied_threshold
         points = np.asarray(points, np.float64).reshape(-1, 2)
@@ -167,19 +172,19 @@ class ActionSpace:
                 near[on] = d_fr[r, c] <= a.frontier_radius_m
                 if a.frontier_radius_m > 0:
                     status[(status == UNKNOWN) & near[on]] = VALID
-            if frontier_needed and a.frontier_min_size_m > 0:
-                large = long_frontiers(frontier, resolution_m, a.frontier_min_size_m)
-                if large.any():
-                    d_large = distance_transform_edt(~large)[r, c] * resolution_m
-                    near[on] &= d_large <= a.frontier_radius_m
-                else:
-                    near[:] = False
             if frontier_needed and a.frontier_targets_known:
                 near[on] &= known
+        near_long = near
+        if frontier_needed and a.frontier_min_size_m > 0 and near.any():
+            large = long_frontiers(frontier, resolution_m, a.frontier_min_size_m)
+            near_long = np.zeros_like(near)
+            if large.any():
+                d_large = distance_transform_edt(~large)[r, c] * resolution_m
+                near_long[on] = near[on] & (d_large <= a.frontier_radius_m)
         out[on] = status
         if within_window:
             out[~self.window.in_area(points[:, 0], points[:, 1])] = OBSTACLE
-        return out, near
+        return out, near_long, near
 
     def _frontier(
         self,

@@ -58,10 +58,10 @@ class ActionConfig:
     # until the episode ends (a greedy policy on a state that did not change would pick it
     # forever). 0 = off (thesis) [nat m^2]
     spent_gain_nat_m2: float = 0.1
-    # With frontier_targets_only: only 8-connected frontier clusters at least this long count
-    # (cells x resolution, as the frontier baseline's min_frontier_size_m). A wall that the SLAM
-    # grid draws with gaps borders unknown space no robot enters, in short frontiers. 0 = every
-    # frontier cell [m]
+    # With frontier_targets_only: targets near 8-connected frontier clusters at least this long
+    # (cells x resolution, as the frontier baseline's min_frontier_size_m) come first, those near
+    # shorter ones only when there are none. A wall that the SLAM grid draws with gaps borders
+    # unknown space no robot enters, in short frontiers. 0 = every frontier cell [m]
     frontier_min_size_m: float = 0.0
     # A goal whose navigation failed (aborted, collision) spends every action point within this
     # radius for the episode, as explore_lite blacklists failed goals (the frontier baseline's

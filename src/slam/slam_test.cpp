@@ -489,7 +489,6 @@ TEST(Slam, MatchesAtMostLinkMaxChainsNearChainsPerKeyframe) {
   EXPECT_EQ(*std::max_element(capped.begin(), capped.end()), 1);
 }
 
-
 // Three laps of the ring with drifting odometry and a 2.5 m laser: along the corridors the scans
 // see only the side walls, so matching leaves part of the odometry's 3% excess, and the later
 // laps meet the first lap's keyframes as near chains. Returns the largest keyframe error

@@ -459,8 +459,10 @@ def simulated_pose_errors(
 
     options = config.load_env_options()
     options.slam = slam_options
-    counters = ("keyframes", "loop_closures", "loop_rejections", "near_chain_links")
-    totals = dict.fromkeys(counters + ("optimizations",), 0)
+    # The SLAM's counters summed over the runs' episodes.
+    totals = dict.fromkeys(
+        ("keyframes", "loop_closures", "loop_rejections", "near_chain_links", "optimizations"), 0
+    )
     per_run: list[list[float]] = []
     t0 = time.perf_counter()
     for r in range(runs):

@@ -23,7 +23,7 @@ collision_abort_s: 3.0     # abort "blocked" after the local plan is in collisio
 escape_speed_mps: 0.1      # a footprint overlapping an obstacle backs away from it at this speed meanwhile; 0 = stand still [m/s] [0, inf)
 bump_backoff_m: 0.1        # after a collision, the next goal first backs this far against the command that hit (at escape_speed_mps); 0 = off [m] [0, inf)
 abort_on_bumper: true      # abort "collision" when /bumper reports contact (contact already there when a goal arrives counts once it has cleared)
-contact_memory_s: 60.0     # a collision marks where the hull touched (the centre plus the inscribed radius along the command that hit) as an obstacle for this long, so later plans go around what the map lacks instead of into it again (costmap_2d's bumper layers); forgotten at a simulator reset; 0 = off [s] [0, inf)
+contact_memory_s: 60.0     # a collision marks where the hull touched (the centre plus the inscribed radius along the command that hit) as an obstacle for this long, so later plans go around what the map lacks instead of into it again (costmap_2d's bumper layers); all forgotten when no plan exists with them (a mark in a passage about the hull's width seals it; move_base's costmap-clearing recovery), and at a simulator reset; 0 = off [s] [0, inf)
 costmap_publish_period_s: 1.0  # ~costmap publishing period [s]
 use_scan_obstacles: true   # mark the live scan's endpoints as obstacles (dynamic obstacles)
 obstacle_range_m: 3.0      # ... only those this close to the laser (costmap_2d obstacle_range; the map holds far walls, TEB looks horizon_m ahead) [m] (0, inf)

@@ -173,8 +173,18 @@ Twist2 EscapeCommand(const Pose2& robot, const teb::DistanceField& field, double
 bool Navigator::Replan(const Pose2& robot, double now_s, CycleResult* result) {
   const Eigen::Vector2d start(robot.x, robot.y), goal(goal_->pose.x, goal_->pose.y);
   const bool ompl = options_.global_planner == "ompl";
-  const PlanResult plan = ompl ? PlanWithOmpl(costmap_, start, goal, options_.ompl)
-                               : astar_.Plan(costmap_, start, goal);
+  auto plan_now = [&] {
+    return ompl ? PlanWithOmpl(costmap_, start, goal, options_.ompl)
+                : astar_.Plan(costmap_, start, goal);
+  };
+  PlanResult plan = plan_now();
+  // A mark steers plans around a touch, but it must not seal the only way: in a passage about
+  // the hull's width it does. With no plan, the marks go and the planner tries again (as
+  // move_base's recovery clears its costmap). A timeout is no such case.
+  if (!plan.ok() && plan.status != PlanStatus::kTimedOut && !contacts_.empty()) {
+    ForgetContacts();
+    plan = plan_now();
+  }
   goal_->last_plan_s = now_s;
   if (!plan.ok()) {
     *result = Abort(ToString(plan.status));

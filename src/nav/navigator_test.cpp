@@ -270,6 +270,38 @@ TEST(Navigator, AfterACollisionTheNextGoalFirstBacksOff) {
   EXPECT_GT(on.cmd.vy, 0.0);
 }
 
+TEST(Navigator, AMarkThatSealsTheOnlyPassageIsForgotten) {
+  // The room split at x = 2.0-2.1 m by a wall with a 0.3 m gap at y = 0.85-1.15 m: wide enough
+  // for the hull's circles (2 x 0.106 m), too narrow to pass a mark inflated by that radius.
+  grid::GridMap m = Room(false);
+  Fill(&m, 40, 42, 0, 17, 100);
+  Fill(&m, 40, 42, 23, 40, 100);
+  Navigator nav(Options());
+  nav.SetMap(m);
+  const Pose2 robot{1.95, 1.0, 0.0};
+  nav.SetGoal({3.3, 1.0, 0.0}, 0.0);
+  double t = 0.0;
+  for (; t < 0.45; t += 0.1) {
+    ASSERT_EQ(nav.Cycle(t, robot, {}, false).state, GoalState::kActive);
+  }
+  ASSERT_EQ(nav.Cycle(t, robot, {}, true).message, "collision");
+  int cx, cy;
+  nav.costmap().WorldToCell(2.05, 1.0, &cx, &cy);
+  ASSERT_FALSE(nav.costmap().Traversable(cx, cy));  // the gap is sealed
+  // The next goal through the gap plans without the mark instead of failing with no_path.
+  nav.SetGoal({3.3, 1.0, 0.0}, t);
+  for (int i = 0; i <= 12; ++i) {
+    const CycleResult r = nav.Cycle(t + 0.1 * i, robot, {}, false);
+    ASSERT_EQ(r.state, GoalState::kActive) << r.message;
+  }
+  EXPECT_TRUE(nav.costmap().Traversable(cx, cy));
+  bool through_gap = false;
+  for (const Eigen::Vector2d& p : nav.global_path()) {
+    through_gap = through_gap || (p.x() > 2.0 && p.x() < 2.1 && std::abs(p.y() - 1.0) < 0.15);
+  }
+  EXPECT_TRUE(through_gap);
+}
+
 TEST(Navigator, ACollisionMarksWhereTheHullTouchedForAWhile) {
   NavigatorOptions o = Options();
   o.contact_memory_s = 5.0;

@@ -55,7 +55,8 @@ struct NavigatorOptions {
   /// A collision marks the spot the hull touched (the robot's centre plus the inscribed radius
   /// along the command that drove into it) as an obstacle for this long, so later plans go
   /// around what the map lacks (a wall end the SLAM drew short) instead of into it again, as
-  /// costmap_2d's bumper layers do. s [0, inf); 0 = never
+  /// costmap_2d's bumper layers do. A plan that fails with the marks forgets them all and tries
+  /// again: a mark in a passage about the hull's width would seal it. s [0, inf); 0 = never
   double contact_memory_s = 60.0;
   bool use_scan_obstacles = true;        ///< the live scan's endpoints are obstacles too
   /// Scan endpoints farther than this from the laser are not marked (costmap_2d's

@@ -70,6 +70,15 @@ sequential_matcher:               # keyframe vs running buffer; also refines nea
   angle_variance_penalty_rad2: 0.35   # [rad^2]
   min_angle_penalty: 0.9          # [-]
   covariance_response_drop: 0.1   # poses within this of the best response form the covariance [0-1]
+  # A direction of translation along which the near-best poses spread over this fraction of the
+  # window (a window that fits equally well everywhere) keeps the prediction's translation: in a
+  # corridor longer than twice the laser's 10 m reach the matches followed the ripples of the
+  # map's point pattern back to the last keyframes and the pose stopped while the robot drove on
+  # (DungeonMap img_9994: 5.3 m off after one corridor). slam_eval --world, 2 x 40 random
+  # decisions: img_9994 worst error 6.35 -> 0.10 m, img_9937 0.67 -> 0.13 m, img_9900 unchanged;
+  # 6 x 40: maze mean 0.0295 -> 0.0291 m, office identical; the logs: Intel 0.0185 -> 0.0188 m,
+  # FR079 0.0418 -> 0.0418 m, MIT 0.0295 -> 0.0296 m (0.8: Intel 0.0193 m). 0 = off (Karto).
+  unconstrained_spread_fraction: 0.9  # [0, 1]
   min_position_variance_m2: 1.0e-4    # variance floor, position [m^2]
   min_yaw_variance_rad2: 3.0e-6       # variance floor, heading [rad^2]
   refine: true                    # sub-cell least-squares fit on the bicubic-interpolated grid
@@ -100,6 +109,7 @@ tracking_matcher:                 # non-keyframe scans; uses the sequential matc
   coarse_angle_step_rad: 0.00873  # [rad]
   fine_angle_step_rad: 0.00175    # [rad]
   num_coarse_candidates: 6        # as many as the sequential matcher: the keyframes' narrow-first match uses these, and with 3 the flat optima of long corridors drifted (maze: 0.071 m mean error over 6 x 40 decisions, 0.042 with 6) [-]
+  unconstrained_spread_fraction: 0.9  # as the sequential matcher [0, 1]
   refine: true
   refine_point_spacing_m: 0.03    # the fit on one point per 3 cm cell: 10% off the core backend's wall time at 720 beams; Kümmerle errors Intel 0.0185 -> 0.0189 m, FR079 0.0413 -> 0.0418 m, MIT 0.0293 -> 0.0295 m (at 0.05: 0.0194 / 0.0415 / 0.0300) [m]
 

@@ -91,6 +91,7 @@ void BindSlam(py::module_& m) {
       .def_readwrite("angle_variance_penalty_rad2", &MO::angle_variance_penalty_rad2)
       .def_readwrite("min_angle_penalty", &MO::min_angle_penalty)
       .def_readwrite("covariance_response_drop", &MO::covariance_response_drop)
+      .def_readwrite("unconstrained_spread_fraction", &MO::unconstrained_spread_fraction)
       .def_readwrite("min_position_variance_m2", &MO::min_position_variance_m2)
       .def_readwrite("min_yaw_variance_rad2", &MO::min_yaw_variance_rad2)
       .def_readwrite("refine", &MO::refine)

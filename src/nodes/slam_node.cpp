@@ -49,6 +49,7 @@ void ReadMatcher(ParamReader& r, const std::string& p, slam::CorrelativeScanMatc
   EXPLORE_READ(r, p, m, angle_variance_penalty_rad2);
   EXPLORE_READ(r, p, m, min_angle_penalty);
   EXPLORE_READ(r, p, m, covariance_response_drop);
+  EXPLORE_READ(r, p, m, unconstrained_spread_fraction);
   EXPLORE_READ(r, p, m, min_position_variance_m2);
   EXPLORE_READ(r, p, m, min_yaw_variance_rad2);
   EXPLORE_READ(r, p, m, refine);

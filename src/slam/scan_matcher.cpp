@@ -9,6 +9,7 @@
 #include <tuple>
 #include <utility>
 
+#include <Eigen/Eigenvalues>
 #include <ceres/tiny_solver.h>
 
 #include "explore/slam/field_cost.hpp"
@@ -547,6 +548,29 @@ MatchResult CorrelativeScanMatcher::Match(const CorrelationMap& map,
       result.coarse_covariance /= top.score;
     }
   }
+  // Principal directions of the coarse spread along which the window matches about equally
+  // well everywhere: the variance of offsets -half_c .. half_c coarse steps, uniformly weighted,
+  // is coarse_res^2 half_c (half_c + 1) / 3.
+  std::vector<Eigen::Vector2d> unconstrained;
+  if (penalize && o.unconstrained_spread_fraction > 0.0 && half_c > 0) {
+    const double flat_var = coarse_res * coarse_res * half_c * (half_c + 1) / 3.0;
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eig(result.coarse_covariance);
+    for (int k = 0; k < 2; ++k) {
+      if (eig.eigenvalues()(k) >= o.unconstrained_spread_fraction *
+                                      o.unconstrained_spread_fraction * flat_var) {
+        unconstrained.push_back(eig.eigenvectors().col(k));
+      }
+    }
+  }
+  // The pose with its translation along the unconstrained directions taken from the guess.
+  auto constrained = [&](MatchResult r) {
+    for (const Eigen::Vector2d& v : unconstrained) {
+      const double along = v.dot(Eigen::Vector2d(r.pose.x - guess.x, r.pose.y - guess.y));
+      r.pose.x -= along * v.x();
+      r.pose.y -= along * v.y();
+    }
+    return r;
+  };
   const size_t n_best = std::min(candidates.size(), n_wanted);
   // Equal scores rank by x, y, then yaw: the same order whatever order the list is in (the
   // branch and bound's is not the exhaustive search's).
@@ -601,7 +625,7 @@ MatchResult CorrelativeScanMatcher::Match(const CorrelationMap& map,
   if (best.score <= 0.0) return result;
   auto refined = [&](MatchResult r) {
     if (o.refine) r.pose = Refine(fine, thin(o.refine_point_spacing_m), r.pose, o);
-    return r;
+    return constrained(r);
   };
   if (covariance == Covariance::kSkip) return refined(result);
 

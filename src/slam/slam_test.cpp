@@ -513,6 +513,29 @@ double MaxErrorOverLapsWithShortLaser(double link_optimize_min_correction_m, Sla
   return *std::max_element(errors.begin(), errors.end());
 }
 
+// A 40 m corridor, 3.2 m wide, driven from one end with exact odometry: past 10 m (the laser's
+// reach) from the end wall nothing fixes the position along it.
+double CorridorErrorAlongM(double unconstrained_spread_fraction) {
+  const std::vector<Box2> world{{-2.0, 1.6, 42.0, 1.8}, {-2.0, -1.8, 42.0, -1.6},
+                                {-1.2, -1.6, -1.0, 1.6}, {40.0, -1.6, 40.2, 1.6}};
+  SlamOptions o;
+  o.tracking_matcher.unconstrained_spread_fraction = unconstrained_spread_fraction;
+  o.sequential_matcher.unconstrained_spread_fraction = unconstrained_spread_fraction;
+  Slam slam(o);
+  std::mt19937 rng(3);
+  Pose2 pose{0.0, 0.2, 0.0};
+  for (int i = 0; pose.x < 25.0; ++i, pose.x += 0.0375) {  // 0.3 m/s at 8 Hz
+    slam.AddScan(Scan(world, pose, 0.125 * i, &rng, 0.01, 720), pose);
+  }
+  return slam.CurrentPose().x - (pose.x - 0.0375);
+}
+
+TEST(Slam, FollowsOdometryAlongACorridorLongerThanTheLaserReach) {
+  // Matching alone, the pose stops where the map's point pattern fits best: metres behind.
+  EXPECT_LT(CorridorErrorAlongM(0.0), -5.0);
+  EXPECT_LT(std::abs(CorridorErrorAlongM(0.9)), 0.1);
+}
+
 TEST(Slam, NearChainCorrectionsOptimiseTheGraph) {
   // Karto's rule: near-chain links wait for a loop to be optimised; one loop closes, and the
   // drift the links measure stays in the estimate (0.29 m).

@@ -47,6 +47,14 @@ struct CorrelativeScanMatcherOptions {
   double min_angle_penalty = 0.9;
   /// Poses whose response is within this of the best one make up the covariance estimate.
   double covariance_response_drop = 0.1;
+  /// With the guess a prediction (penalize), a direction of translation along which the poses
+  /// within covariance_response_drop of the best spread over this fraction of the window or
+  /// more (coarse_covariance's principal variance >= fraction^2 x the variance of a window that
+  /// matches equally well everywhere) carries no information: along it the pose stays the
+  /// guess's. In a corridor longer than the laser's reach the response along it is flat but for
+  /// ripples of the map's point pattern, which the best pose follows back to where the last
+  /// keyframes were taken: the estimate stops while the robot drives on. 0 = off (Karto).
+  double unconstrained_spread_fraction = 0.0;
   /// Floors of the estimated variances: metres^2 and radians^2.
   double min_position_variance_m2 = 1e-4;
   double min_yaw_variance_rad2 = 3e-6;

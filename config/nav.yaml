@@ -36,7 +36,9 @@ frames:
 costmap:
   inflation_radius_m: 0.5        # decaying cost out to this distance (thesis inflation_dist 0.5) [m]
   cost_scaling_factor: 10.0      # decay rate of the inflation cost [1/m]
-  occupied_threshold: 65         # /map values >= this are obstacles [0, 100]
+  occupied_threshold: 50         # /map values >= this are obstacles [0, 100]; chosen: agent.yaml's grid threshold (p >= 0.5),
+                                 #   not map_server's 65: a wall cell hit once and grazed once (61) stayed free, and corridor walls
+                                 #   seen along their length opened gaps into the unknown behind them
   # The thesis plans through unknown space: its goals lie at or beyond the frontier, so a planner
   # that refuses unknown cells could reach none of them. A small cost still prefers known free space.
   unknown_is_traversable: true

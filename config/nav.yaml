@@ -11,7 +11,7 @@ hold_after_result_s: 1.5   # ... after this much sim time: the decision node's m
 map_latency_s: 0.25        # lockstep: a /map reaches the costmap at the first scan this long after its stamp (the in-process backend does the same), not whenever its message happens to arrive [s] [0, inf)
 replan_period_s: 1.0       # global replanning period while a goal is active [s] (0, inf)
 stuck_timeout_s: 15.0      # abort "stuck" when the path length still to go (along the current plan:
-stuck_min_progress_m: 0.1  #   a replan longer than the old plan's rest from the robot is no lack of progress; one longer only by the robot's own way back is) shrank by less than this within stuck_timeout_s [s], [m]
+stuck_min_progress_m: 0.1  #   a longer replan is no lack of progress) shrank by less than this within stuck_timeout_s [s], [m]
 oscillation_timeout_s: 20.0  # abort "oscillation" when the robot stayed within oscillation_distance_m of one
 oscillation_distance_m: 0.5  #   point this long (move_base's rule); 0 = never [s] [0, inf), [m] (0, inf)
 goal_timeout_s: 120.0      # abort "timed_out" after this long on one goal, ROS time; 0 = never [s]
@@ -36,9 +36,7 @@ frames:
 costmap:
   inflation_radius_m: 0.5        # decaying cost out to this distance (thesis inflation_dist 0.5) [m]
   cost_scaling_factor: 10.0      # decay rate of the inflation cost [1/m]
-  occupied_threshold: 50         # /map values >= this are obstacles [0, 100]; chosen: agent.yaml's grid threshold (p >= 0.5),
-                                 #   not map_server's 65: a wall cell hit once and grazed once (61) stayed free, and corridor walls
-                                 #   seen along their length opened gaps into the unknown behind them
+  occupied_threshold: 65         # /map values >= this are obstacles [0, 100]
   # The thesis plans through unknown space: its goals lie at or beyond the frontier, so a planner
   # that refuses unknown cells could reach none of them. A small cost still prefers known free space.
   unknown_is_traversable: true

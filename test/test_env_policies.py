@@ -108,27 +108,6 @@ def small_cfg() -> AgentConfig:
     return cfg
 
 
-def test_navigation_and_decision_see_the_same_walls() -> None:
-    """A wall cell that one beam hit and one grazed (a corridor's side wall seen along its
-    length) is a wall to the planner as to the decision: at 65, the map_server default, such
-    cells opened gaps into unknown space behind walls, and plans flipped between the gap and the
-    long way round as the robot moved (DungeonMap img_9920: 94 m and the 120 s goal timeout)."""
-    from explore import _core, config
-    from explore.decision import load_agent_config
-
-    nav = config.load_env_options().nav
-    assert nav.costmap.occupied_threshold == load_agent_config().grid.occupied_threshold
-    mapper = config.load_slam_options().mapper
-    value = round(100.0 / (1.0 + math.exp(-(mapper.hit_log_odds + mapper.miss_log_odds))))
-    cells = np.zeros((9, 9), np.int8)
-    cells[:, 4] = value
-    costmap = _core.Costmap(nav.costmap)
-    costmap.set_map(_core.GridMap(cells, 0.05))
-    pad = (costmap.width - cells.shape[1]) // 2  # unknown padding around the map
-    assert not costmap.traversable(4 + pad, 4 + pad)
-    assert costmap.traversable(0 + pad, 4 + pad)
-
-
 def test_frontiers_are_clustered_and_sized_in_metres() -> None:
     ep = Episode(small_cfg(), MapOnly(hand_map()))
     ep.start()

@@ -190,8 +190,6 @@ bool Navigator::Replan(const Pose2& robot, double now_s, CycleResult* result) {
     *result = Abort(ToString(plan.status));
     return false;
   }
-  const bool had_path = goal_->path.size() >= 2;
-  const double old_rest = RemainingPathLength(robot);  // along the plan being replaced
   goal_->path = ompl ? ResamplePolyline(plan.path_m, options_.smoother.resample_step_m)
                      : SmoothPath(costmap_, plan.cells, options_.smoother);
   if (plan.goal_moved && !goal_->path.empty()) {
@@ -200,17 +198,10 @@ bool Navigator::Replan(const Pose2& robot, double now_s, CycleResult* result) {
     goal_->pose.y = goal_->path.back().y();
   }
   // Progress is measured along the current plan: a wall the map grew across the old one makes
-  // the way longer, which is no lack of progress (plans through unknown space do this often),
-  // so the least length still to go rises by what the new plan adds to the old one's rest from
-  // here. A robot that went back along its plan added that itself: no rise, so going back and
-  // forth before a gap it cannot pass stays no progress. The no-progress clock keeps running,
-  // so a robot that stands still is still stuck.
+  // the way longer, which is no lack of progress (plans through unknown space do this often).
+  // The no-progress clock keeps running, so a robot that stands still is still stuck.
   const double remaining = RemainingPathLength(robot);
-  if (!had_path) {
-    goal_->best_remaining_m = std::max(goal_->best_remaining_m, remaining);
-  } else if (remaining - old_rest > options_.stuck_min_progress_m) {
-    goal_->best_remaining_m += remaining - old_rest;
-  }
+  goal_->best_remaining_m = std::max(goal_->best_remaining_m, remaining);
   if (!goal_->first_plan_m) goal_->first_plan_m = remaining;
   result->replanned = true;
   return true;

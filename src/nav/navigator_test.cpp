@@ -222,29 +222,6 @@ TEST(Navigator, ALongerPlanAfterAMapChangeIsNotALackOfProgress) {
   EXPECT_EQ(r.state, GoalState::kSucceeded) << r.message;
 }
 
-TEST(Navigator, GoingBackAndForthAlongThePlanIsNoProgress) {
-  // The robot goes 1 m back and forth in front of the goal every second, as TEB does before a gap
-  // it cannot pass (generated building gen_10019: 40 m in 100 s for a goal 2 m off). A replan
-  // from the far end is longer only by the robot's own way back, so it does not reset the
-  // progress measure: stuck after stuck_timeout_s. (Before, each longer replan did, and the
-  // goal ran to its timeout.)
-  NavigatorOptions o = Options();
-  o.stuck_timeout_s = 3.0;
-  o.oscillation_timeout_s = 0.0;
-  Navigator nav(o);
-  nav.SetMap(Room(false));
-  nav.SetGoal({3.0, 1.0, 0.0}, 0.0);
-  CycleResult r;
-  int cycles = 0;
-  for (; cycles < 300; ++cycles) {
-    const double x = (cycles / 10) % 2 ? 0.5 : 1.5;
-    r = nav.Cycle(0.1 * cycles, {x, 1.0, 0.0}, {}, false);
-    if (r.state != GoalState::kActive) break;
-  }
-  EXPECT_EQ(r.message, "stuck");
-  EXPECT_LT(cycles, 60);
-}
-
 TEST(Navigator, ARobotAgainstAWallBacksAwayAndGoesOn) {
   // The last goal ended in contact: the hull overlaps the bottom wall (its edge at y = 0.1 m)
   // and the bumper still reads contact. The new goal is not a collision: the robot gets off the
